@@ -1,0 +1,55 @@
+"""segway-gym: a Gymnasium benchmark of a Segway with a human rider (rider on a cart, paper §2).
+
+Importing the package registers ``Segway-v0`` (full state) and ``SegwayMeasured-v0`` (noisy
+position and tilt only, paper Eq. 13).
+"""
+
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+from segway_env.cost import CostWeights
+from segway_env.disturbances import MassStep, Push, RandomPushes
+from segway_env.env import SegwayEnv
+from segway_env.params import MassRange, SegwayParams
+from segway_env.references import (
+    MixtureReference,
+    Reference,
+    SineReference,
+    SquareReference,
+    StepReference,
+)
+
+__version__ = "0.1.0"
+
+#: Control period of the registered envs, s, and the episode length in steps (10 s).
+DT = 0.01
+MAX_EPISODE_STEPS = 1000
+
+__all__ = [
+    "DT",
+    "MAX_EPISODE_STEPS",
+    "CostWeights",
+    "MassRange",
+    "MassStep",
+    "MixtureReference",
+    "Push",
+    "RandomPushes",
+    "Reference",
+    "SegwayEnv",
+    "SegwayParams",
+    "SineReference",
+    "SquareReference",
+    "StepReference",
+    "__version__",
+]
+
+_IDS = {"Segway-v0": {"observe": "state"}, "SegwayMeasured-v0": {"observe": "measured"}}
+for _id, _kwargs in _IDS.items():
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point="segway_env.env:SegwayEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={**_kwargs, "dt": DT},
+        )

@@ -1,0 +1,399 @@
+"""The Segway-with-rider Gymnasium environment (``Segway-v0``, ``SegwayMeasured-v0``)."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Sequence
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from segway_env.cost import CostWeights
+from segway_env.disturbances import MassStep, Push, PushSchedule, RandomPushes
+from segway_env.dynamics import rk4_step
+from segway_env.params import MassRange, SegwayParams
+from segway_env.references import REFERENCE_NAMES, Reference, make_reference
+
+__all__ = ["DEFAULT_MEASURED_NOISE", "RESET_OPTIONS", "SPEED_BOUND", "SegwayEnv"]
+
+FloatArray = NDArray[np.float64]
+ObsType = NDArray[np.float32]
+
+#: Default sensor noise of ``SegwayMeasured-v0``: std of the cart position (m) and tilt (rad).
+DEFAULT_MEASURED_NOISE = (0.005, 0.002)
+#: Observation bounds of the velocities: |ẋ| in m/s and |θ̇| in rad/s (see ``observation_bounds``).
+SPEED_BOUND = 50.0
+#: The keys ``reset(options=...)`` accepts.
+RESET_OPTIONS = ("rider_mass", "reference", "initial_state")
+
+
+def _positive(name: str, value: float, hint: str = "") -> float:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}{hint}")
+    return float(value)
+
+
+class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
+    """A Segway with a human rider: a rigid rod on a cart (paper §2, corrected; DESIGN.md §3).
+
+    ## Description
+
+    The cart (platform, ``M`` kg) moves along a straight track of ±``track_limit`` m pushed by a
+    horizontal force ``F``; the rider (a rod of mass ``m``, centre of mass ``l`` above the pivot)
+    must be kept upright while the cart follows a position reference ``r(t)``. The rider mass is
+    drawn per episode, so a controller designed for the nominal 100 kg rider meets riders it was not
+    designed for. The dynamics are :func:`segway_env.dynamics.segway_rhs`, integrated with RK4
+    under zero-order hold over the control period ``dt``.
+
+    ## Action Space
+
+    ``Box(-1, 1, (1,), float32)``: the normalised force ``a``; the cart force is
+    ``F = clip(a, −1, 1) · max_force`` N (default 500 N), then saturated at ``force_limit`` N if
+    set. Finite out-of-range actions are clipped; NaN, inf or a shape other than ``(1,)`` raise
+    ``ValueError``.
+
+    ## Observation Space
+
+    ``Segway-v0`` (``observe="state"``), ``Box((6,), float32)``, with ``L = track_limit``:
+
+    | Num | Observation          | Min  | Max | Unit  |
+    |-----|----------------------|------|-----|-------|
+    | 0   | cart position x      | -2L  | 2L  | m     |
+    | 1   | cart velocity ẋ      | -50  | 50  | m/s   |
+    | 2   | rider tilt θ         | -π   | π   | rad   |
+    | 3   | tilt rate θ̇          | -50  | 50  | rad/s |
+    | 4   | reference r          | -2L  | 2L  | m     |
+    | 5   | reference rate ṙ     | -50  | 50  | m/s   |
+
+    ``SegwayMeasured-v0`` (``observe="measured"``), ``Box((4,), float32)``: the paper's outputs
+    ``y = C s + v`` (Eq. 13) with Gaussian noise ``v`` of std ``sensor_noise_std`` (default 5 mm
+    and 2 mrad), then the reference:
+
+    | Num | Observation          | Min  | Max | Unit  |
+    |-----|----------------------|------|-----|-------|
+    | 0   | measured position    | -2L  | 2L  | m     |
+    | 1   | measured tilt        | -π   | π   | rad   |
+    | 2   | reference r          | -2L  | 2L  | m     |
+    | 3   | reference rate ṙ     | -50  | 50  | m/s   |
+
+    θ is measured from the upright, positive leaning forward (towards +x). Observations are
+    clipped to the bounds; no state before a fall or a track exit gets near them.
+
+    ## Rewards
+
+    ``reward = −c · dt`` with the cost rate of :class:`segway_env.CostWeights`
+    (``c = (x−r)² + 0.1(ẋ−ṙ)² + θ² + 0.1 θ̇² + 4 a²`` by default, ``a = F / max_force`` the applied
+    normalised force); a step that ends in a fall also pays ``−fall_penalty`` (default 100).
+
+    ## Starting State
+
+    ``x``, ``ẋ``, ``θ``, ``θ̇`` uniform in ±``initial_state_scale`` (default 0.05 in SI units);
+    the rider mass uniform in ``rider_mass_range`` kg (default 60–140 kg; ``None`` keeps
+    ``params.m``). ``reset(options=...)`` accepts ``rider_mass`` (kg), ``reference`` (one of
+    ``"step"``, ``"sine"``, ``"square"``, ``"random"`` or a reference object) and
+    ``initial_state`` (4 floats); any other key is an error.
+
+    ## Episode End
+
+    - Termination: the rider fell, ``|θ| > fall_angle`` (default 0.6 rad), or the cart left the
+      track, ``|x| > track_limit`` (default 5 m).
+    - Truncation: only by the ``TimeLimit`` of the registration, 1000 steps (10 s at
+      ``dt = 0.01`` s).
+
+    ## Info
+
+    ``time`` (s), ``rider_mass`` (kg), ``reference`` (m), ``reference_rate`` (m/s), ``state``
+    (true ``[x, ẋ, θ, θ̇]``, float64), ``force`` (applied N), ``push`` (N on the rider), ``cost``
+    (the cost-rate terms per s: ``position``, ``velocity``, ``tilt``, ``tilt_rate``, ``effort``).
+
+    ## Arguments
+
+    >>> import gymnasium as gym
+    >>> import segway_env
+    >>> env = gym.make("Segway-v0", max_force=400.0, rider_mass_range=(80.0, 120.0))
+    >>> obs, info = env.reset(seed=0, options={"reference": "step"})
+    >>> obs.shape, info["reference"]
+    ((6,), 1.0)
+
+    Disturbances are configuration: ``pushes`` (a list of :class:`segway_env.Push` or
+    :class:`segway_env.RandomPushes`), ``sensor_noise_std``, ``actuation_delay`` (control periods),
+    ``force_limit`` (actuator saturation, N), ``mass_step`` (:class:`segway_env.MassStep`).
+
+    ## Version History
+
+    - v0: initial release.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 100}  # noqa: RUF012 - Gymnasium API
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        *,
+        params: SegwayParams | None = None,
+        rider_mass_range: MassRange | tuple[float, float] | None = (60.0, 140.0),
+        observe: Literal["state", "measured"] = "state",
+        reference: str | Reference = "random",
+        dt: float = 0.01,
+        substeps: int = 1,
+        max_force: float = 500.0,
+        force_limit: float | None = None,
+        weights: CostWeights | None = None,
+        fall_angle: float = 0.6,
+        track_limit: float = 5.0,
+        fall_penalty: float = 100.0,
+        initial_state_scale: float = 0.05,
+        sensor_noise_std: float | Sequence[float] | None = None,
+        actuation_delay: int = 0,
+        pushes: Sequence[Push] | RandomPushes | None = None,
+        mass_step: MassStep | None = None,
+        horizon: float = 10.0,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if params is not None and not isinstance(params, SegwayParams):
+            raise TypeError(f"params must be a SegwayParams, got {type(params).__name__}")
+        self.params = params or SegwayParams()
+        if isinstance(rider_mass_range, tuple):
+            rider_mass_range = MassRange(*rider_mass_range)
+        self.rider_mass_range = rider_mass_range
+        if observe not in ("state", "measured"):
+            raise ValueError(f"observe must be 'state' or 'measured', got {observe!r}")
+        self.observe = observe
+        self._reference_spec = self._check_reference(reference)
+        self.dt = _positive("dt", dt, " s")
+        if not (isinstance(substeps, int) and substeps >= 1):
+            raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
+        self.substeps = substeps
+        self.max_force = _positive("max_force", max_force, " N; e.g. max_force=500.0")
+        self.force_limit = None if force_limit is None else _positive("force_limit", force_limit, " N")
+        self.weights = weights or CostWeights()
+        self.fall_angle = _positive("fall_angle", fall_angle, " rad")
+        self.track_limit = _positive("track_limit", track_limit, " m")
+        if not (math.isfinite(fall_penalty) and fall_penalty >= 0):
+            raise ValueError(f"fall_penalty must be finite and >= 0, got {fall_penalty!r}")
+        self.fall_penalty = float(fall_penalty)
+        if not (math.isfinite(initial_state_scale) and initial_state_scale >= 0):
+            raise ValueError(f"initial_state_scale must be finite and >= 0, got {initial_state_scale!r}")
+        self.initial_state_scale = float(initial_state_scale)
+        self.sensor_noise_std = self._check_noise(sensor_noise_std)
+        if not (isinstance(actuation_delay, int) and actuation_delay >= 0):
+            raise ValueError(f"actuation_delay must be an integer >= 0 (control periods), got {actuation_delay!r}")
+        self.actuation_delay = actuation_delay
+        if pushes is not None and not isinstance(pushes, RandomPushes):
+            pushes = tuple(pushes)
+            if not all(isinstance(p, Push) for p in pushes):
+                raise TypeError("pushes must be a RandomPushes or a sequence of Push")
+        self.pushes = pushes
+        if mass_step is not None and not isinstance(mass_step, MassStep):
+            raise TypeError(f"mass_step must be a MassStep or None, got {type(mass_step).__name__}")
+        self.mass_step = mass_step
+        self.horizon = _positive("horizon", horizon, " s (used to draw random references)")
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.dt))}
+
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        state_high = np.array([2 * self.track_limit, SPEED_BOUND, math.pi, SPEED_BOUND])
+        self._state_high = state_high
+        meas_high = state_high if observe == "state" else state_high[[0, 2]]
+        self._obs_high = np.concatenate([meas_high, [2 * self.track_limit, SPEED_BOUND]]).astype(np.float32)
+        self.observation_space = spaces.Box(-self._obs_high, self._obs_high, dtype=np.float32)
+
+        self._state = np.zeros(4)
+        self._time = 0.0
+        self._rider_mass = self.params.m
+        self._plant = self.params
+        self._reference: Reference = make_reference("step", np.random.default_rng(0))
+        self._delay_line: deque[float] = deque()
+        self._push_schedule = PushSchedule(None, np.random.default_rng(0))
+        self._mass_stepped = False
+        self._renderer: Any = None
+
+    # ------------------------------------------------------------------ validation helpers
+    @staticmethod
+    def _check_reference(reference: object) -> str | Reference:
+        if isinstance(reference, str):
+            if reference not in REFERENCE_NAMES:
+                raise ValueError(f"reference must be one of {REFERENCE_NAMES} or a Reference object, got {reference!r}")
+            return reference
+        if not callable(reference):
+            raise TypeError(f"reference must be a name or a callable t -> (r, r_dot), got {type(reference).__name__}")
+        return reference  # type: ignore[return-value]
+
+    def _check_noise(self, std: float | Sequence[float] | None) -> FloatArray:
+        n = 4 if self.observe == "state" else 2
+        if std is None:
+            arr = np.zeros(4) if self.observe == "state" else np.asarray(DEFAULT_MEASURED_NOISE)
+        else:
+            arr = (
+                np.broadcast_to(np.asarray(std, dtype=np.float64), (n,)).copy()
+                if np.ndim(std) == 0
+                else np.asarray(std, dtype=np.float64)
+            )
+        if arr.shape != (n,):
+            raise ValueError(
+                f"sensor_noise_std must be a float or {n} floats for observe={self.observe!r}, got shape {arr.shape}"
+            )
+        if not (np.all(np.isfinite(arr)) and np.all(arr >= 0)):
+            raise ValueError(f"sensor_noise_std must be finite and >= 0, got {arr.tolist()}")
+        return arr
+
+    # ------------------------------------------------------------------ Gymnasium API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[ObsType, dict[str, Any]]:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - set(RESET_OPTIONS)
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed options are {list(RESET_OPTIONS)}")
+        rng = self.np_random
+
+        # Draw order is fixed (state, mass, reference, pushes) so seeds give the same episode.
+        if "initial_state" in options:
+            state = np.asarray(options["initial_state"], dtype=np.float64)
+            if state.shape != (4,) or not np.all(np.isfinite(state)):
+                raise ValueError(
+                    "options['initial_state'] must be 4 finite floats [x, x_dot, theta, theta_dot], "
+                    f"got {options['initial_state']!r}"
+                )
+            if (
+                abs(state[0]) > self.track_limit
+                or abs(state[2]) > self.fall_angle
+                or np.any(np.abs(state[[1, 3]]) > SPEED_BOUND)
+            ):
+                raise ValueError(
+                    f"options['initial_state'] = {state.tolist()} is outside the episode's domain: need |x| <= "
+                    f"track_limit={self.track_limit} m, |theta| <= fall_angle={self.fall_angle} rad "
+                    f"and speeds <= {SPEED_BOUND}"
+                )
+            state = state.copy()
+        else:
+            state = rng.uniform(-self.initial_state_scale, self.initial_state_scale, size=4)
+        if "rider_mass" in options:
+            mass = _positive("options['rider_mass']", options["rider_mass"], " kg")
+        elif self.rider_mass_range is not None:
+            mass = float(rng.uniform(self.rider_mass_range.low, self.rider_mass_range.high))
+        else:
+            mass = self.params.m
+        reference = self._check_reference(options.get("reference", self._reference_spec))
+        self._reference = make_reference(reference, rng, horizon=self.horizon)
+        if self.mass_step is not None and mass + self.mass_step.delta <= 0:
+            raise ValueError(
+                f"mass_step.delta={self.mass_step.delta} kg would make the rider mass "
+                f"{mass + self.mass_step.delta} kg <= 0; use a smaller cargo change"
+            )
+
+        self._state = state
+        self._time = 0.0
+        self._rider_mass = mass
+        self._plant = self.params.with_rider_mass(mass)
+        self._delay_line = deque([0.0] * self.actuation_delay)
+        self._push_schedule = PushSchedule(self.pushes, rng)
+        self._mass_stepped = False
+        r, r_dot = self._reference(0.0)
+        obs = self._observation(r, r_dot)
+        info = self._info(r, r_dot, force=0.0, push=0.0, cost=self.weights.terms(state, r, r_dot, 0.0))
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action: NDArray[np.float32]) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (1,):
+            raise ValueError(f"action must have shape (1,), got {a.shape}; pass e.g. np.array([0.5], dtype=np.float32)")
+        a0 = float(a[0])
+        if not math.isfinite(a0):
+            raise ValueError(f"action must be finite, got {a0!r}")
+        force = min(max(a0, -1.0), 1.0) * self.max_force
+        if self.force_limit is not None:
+            force = min(max(force, -self.force_limit), self.force_limit)
+        if self.actuation_delay:
+            self._delay_line.append(force)
+            force = self._delay_line.popleft()
+        if self.mass_step is not None and not self._mass_stepped and self._time >= self.mass_step.time - 1e-12:
+            self._mass_stepped = True
+            self._rider_mass += self.mass_step.delta
+            self._plant = self.params.with_rider_mass(self._rider_mass)
+        push = self._push_schedule.force(self._time)
+
+        # Cost of the period, evaluated at its start (state, reference and held force).
+        r, r_dot = self._reference(self._time)
+        cost = self.weights.terms(self._state, r, r_dot, force / self.max_force)
+        reward = -self.dt * float(sum(cost.values()))
+
+        self._state = rk4_step(self._state, (force, push), self.dt, self._plant, self.substeps)
+        self._time += self.dt
+        x, theta = float(self._state[0]), float(self._state[2])
+        finite = bool(np.all(np.isfinite(self._state)))
+        terminated = (not finite) or abs(theta) > self.fall_angle or abs(x) > self.track_limit
+        if terminated:
+            reward -= self.fall_penalty
+        if not finite:  # cannot happen for finite inputs within a fall; guard the API anyway
+            self._state = np.nan_to_num(self._state, nan=0.0, posinf=1e6, neginf=-1e6)
+        r, r_dot = self._reference(self._time)
+        obs = self._observation(r, r_dot)
+        info = self._info(r, r_dot, force=force, push=push, cost=cost)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, False, info
+
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                'render() called without a render_mode; pass render_mode="rgb_array" or "human" to gym.make'
+            )
+            return None
+        if self._renderer is None:
+            from segway_env.rendering import SegwayRenderer
+
+            self._renderer = SegwayRenderer(
+                self.render_mode, self.track_limit, self.params.l, self.metadata["render_fps"]
+            )
+        r, _ = self._reference(self._time)
+        frame: NDArray[np.uint8] | None = self._renderer.draw(self._state, float(r), self._rider_mass)
+        return frame
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # ------------------------------------------------------------------ internals
+    @property
+    def state(self) -> FloatArray:
+        """A copy of the true state ``[x, ẋ, θ, θ̇]`` (float64)."""
+        return self._state.copy()
+
+    @property
+    def rider_mass(self) -> float:
+        """The rider mass of the current episode, kg (after any mass step)."""
+        return self._rider_mass
+
+    def _observation(self, r: float, r_dot: float) -> ObsType:
+        s = self._state
+        if self.observe == "state":
+            meas = s
+        else:
+            meas = np.array([s[0], s[2]])
+        if np.any(self.sensor_noise_std):
+            meas = meas + self.np_random.normal(0.0, 1.0, size=meas.shape) * self.sensor_noise_std
+        # The bounds lie beyond every non-terminal state; clipping acts only after a fall.
+        obs = np.array([*meas, r, r_dot], dtype=np.float32)
+        return np.clip(obs, -self._obs_high, self._obs_high)
+
+    def _info(self, r: float, r_dot: float, *, force: float, push: float, cost: dict[str, Any]) -> dict[str, Any]:
+        return {
+            "time": self._time,
+            "rider_mass": self._rider_mass,
+            "reference": float(r),
+            "reference_rate": float(r_dot),
+            "state": self._state.copy(),
+            "force": float(force),
+            "push": float(push),
+            "cost": {k: float(v) for k, v in cost.items()},
+        }

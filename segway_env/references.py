@@ -1,0 +1,209 @@
+"""Cart-position reference signals ``r(t)`` (m) and their rates ``ṙ(t)`` (m/s).
+
+Every reference is a frozen, picklable dataclass and a deterministic function of time; random
+ones are drawn once from a seeded generator (:meth:`MixtureReference.sample`) and are then fixed.
+Calling a reference with a float returns two floats, with an array of times two arrays.
+Steps and pulses are ideal: their rate is 0 away from the jump and the jump itself carries no rate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "REFERENCE_NAMES",
+    "MixtureReference",
+    "Reference",
+    "SineReference",
+    "SquareReference",
+    "StepReference",
+    "make_reference",
+]
+
+FloatArray = NDArray[np.float64]
+#: A time in s, or an array of times.
+TimeLike = float | FloatArray
+
+
+@runtime_checkable
+class Reference(Protocol):
+    """A cart-position reference: ``r, r_dot = reference(t)`` with ``t`` in s."""
+
+    def __call__(self, t: TimeLike) -> tuple[Any, Any]: ...
+
+
+def _finite(name: str, value: float) -> None:
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+
+
+def _positive(name: str, value: float) -> None:
+    _finite(name, value)
+    if value <= 0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+
+
+def _out(t: TimeLike, r: FloatArray, rdot: FloatArray) -> tuple[Any, Any]:
+    if np.ndim(t) == 0:
+        return float(r), float(rdot)
+    return r, rdot
+
+
+@dataclass(frozen=True)
+class StepReference:
+    """``r(t) = amplitude`` for ``t >= time``, else 0 (paper Figs. 7–8: a 1 m step at t = 0)."""
+
+    amplitude: float = 1.0
+    time: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite("StepReference.amplitude", self.amplitude)
+        _finite("StepReference.time", self.time)
+
+    def __call__(self, t: TimeLike) -> tuple[Any, Any]:
+        ta = np.asarray(t, dtype=np.float64)
+        r = np.where(ta >= self.time, self.amplitude, 0.0)
+        return _out(t, r, np.zeros_like(ta))
+
+
+@dataclass(frozen=True)
+class SineReference:
+    """``r(t) = offset + amplitude · sin(omega t + phase)``; ``omega`` in rad/s (paper Fig. 15)."""
+
+    amplitude: float = 1.0
+    omega: float = 1.0
+    phase: float = 0.0
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite("SineReference.amplitude", self.amplitude)
+        _positive("SineReference.omega", self.omega)
+        _finite("SineReference.phase", self.phase)
+        _finite("SineReference.offset", self.offset)
+
+    def __call__(self, t: TimeLike) -> tuple[Any, Any]:
+        ta = np.asarray(t, dtype=np.float64)
+        arg = self.omega * ta + self.phase
+        r = self.offset + self.amplitude * np.sin(arg)
+        return _out(t, r, self.amplitude * self.omega * np.cos(arg))
+
+
+@dataclass(frozen=True)
+class SquareReference:
+    """Pulse train (the paper's "pulses"): ``amplitude`` during the first ``duty`` of each period, else 0."""
+
+    amplitude: float = 1.0
+    period: float = 8.0
+    duty: float = 0.5
+
+    def __post_init__(self) -> None:
+        _finite("SquareReference.amplitude", self.amplitude)
+        _positive("SquareReference.period", self.period)
+        if not 0.0 < self.duty < 1.0:
+            raise ValueError(f"SquareReference.duty must lie in (0, 1), got {self.duty!r}")
+
+    def __call__(self, t: TimeLike) -> tuple[Any, Any]:
+        ta = np.asarray(t, dtype=np.float64)
+        phase = np.mod(ta, self.period) / self.period
+        r = np.where((ta >= 0.0) & (phase < self.duty), self.amplitude, 0.0)
+        return _out(t, r, np.zeros_like(ta))
+
+
+@dataclass(frozen=True)
+class MixtureReference:
+    """Piecewise reference for training: segments that each hold a level or a sinusoid.
+
+    Segment ``i`` covers ``[starts[i], starts[i+1])`` (the last one runs forever) and gives
+    ``levels[i] + amplitudes[i] · sin(omegas[i] (t − starts[i]))``. Build one with :meth:`sample`.
+    """
+
+    starts: tuple[float, ...]
+    levels: tuple[float, ...]
+    amplitudes: tuple[float, ...]
+    omegas: tuple[float, ...]
+    _starts: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        n = len(self.starts)
+        if n == 0 or not (len(self.levels) == len(self.amplitudes) == len(self.omegas) == n):
+            raise ValueError("MixtureReference needs equally long, non-empty starts, levels, amplitudes and omegas")
+        if self.starts[0] != 0.0 or any(b <= a for a, b in zip(self.starts, self.starts[1:], strict=False)):
+            raise ValueError(f"MixtureReference.starts must begin at 0 and increase, got {self.starts}")
+        for name in ("levels", "amplitudes", "omegas"):
+            for v in getattr(self, name):
+                _finite(f"MixtureReference.{name}", v)
+        object.__setattr__(self, "_starts", np.asarray(self.starts, dtype=np.float64))
+
+    @classmethod
+    def sample(
+        cls,
+        rng: np.random.Generator,
+        horizon: float = 10.0,
+        max_level: float = 1.5,
+        max_amplitude: float = 0.75,
+        omega_range: tuple[float, float] = (0.2, 2.0),
+        segment_range: tuple[float, float] = (2.0, 5.0),
+        sine_probability: float = 0.5,
+    ) -> MixtureReference:
+        """Draw a mixture over ``[0, horizon]`` s from ``rng``: every draw comes from ``rng``.
+
+        Levels are uniform in ±``max_level`` m; a segment is a sinusoid with probability
+        ``sine_probability``, with amplitude uniform in ``[0, max_amplitude]`` m and ``omega``
+        uniform in ``omega_range`` rad/s; segment lengths are uniform in ``segment_range`` s.
+        """
+        _positive("horizon", horizon)
+        lo, hi = segment_range
+        if not 0 < lo <= hi:
+            raise ValueError(f"segment_range must satisfy 0 < low <= high, got {segment_range}")
+        starts, levels, amps, omegas = [0.0], [], [], []
+        while True:
+            levels.append(float(rng.uniform(-max_level, max_level)))
+            is_sine = rng.random() < sine_probability
+            amps.append(float(rng.uniform(0.0, max_amplitude)) if is_sine else 0.0)
+            omegas.append(float(rng.uniform(*omega_range)))
+            nxt = starts[-1] + float(rng.uniform(lo, hi))
+            if nxt >= horizon:
+                break
+            starts.append(nxt)
+        return cls(tuple(starts), tuple(levels), tuple(amps), tuple(omegas))
+
+    def __call__(self, t: TimeLike) -> tuple[Any, Any]:
+        ta = np.asarray(t, dtype=np.float64)
+        i = np.clip(np.searchsorted(self._starts, ta, side="right") - 1, 0, len(self.starts) - 1)
+        level = np.asarray(self.levels)[i]
+        amp = np.asarray(self.amplitudes)[i]
+        omega = np.asarray(self.omegas)[i]
+        tau = ta - self._starts[i]
+        r = level + amp * np.sin(omega * tau)
+        return _out(t, r, amp * omega * np.cos(omega * tau))
+
+
+REFERENCE_NAMES = ("step", "sine", "square", "random")
+
+
+def make_reference(spec: str | Reference, rng: np.random.Generator, horizon: float = 10.0) -> Reference:
+    """Build the reference named ``spec`` (one of :data:`REFERENCE_NAMES`), or return a reference object.
+
+    ``"random"`` draws a :class:`MixtureReference` over ``horizon`` s from ``rng``; the named
+    deterministic ones use their defaults (1 m step at t = 0, 1 m sine at 1 rad/s, 1 m pulses of 8 s).
+    """
+    if isinstance(spec, str):
+        if spec == "step":
+            return StepReference()
+        if spec == "sine":
+            return SineReference()
+        if spec == "square":
+            return SquareReference()
+        if spec == "random":
+            return MixtureReference.sample(rng, horizon=horizon)
+        raise ValueError(f"reference must be one of {REFERENCE_NAMES} or a Reference object, got {spec!r}")
+    if not callable(spec):
+        raise TypeError(
+            f"reference must be one of {REFERENCE_NAMES} or a callable t -> (r, r_dot), got {type(spec).__name__}"
+        )
+    return spec
