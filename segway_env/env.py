@@ -15,8 +15,18 @@ from numpy.typing import NDArray
 from segway_env.cost import CostWeights
 from segway_env.disturbances import MassStep, Push, PushSchedule, RandomPushes
 from segway_env.dynamics import rk4_step
+from segway_env.episode import (
+    RESET_OPTIONS,
+    SPEED_BOUND,
+    EpisodeConfig,
+    check_reference,
+    evaluate_reference,
+    next_fill,
+    shared_time_grid,
+    start_episode,
+)
 from segway_env.params import MassRange, SegwayParams
-from segway_env.references import REFERENCE_NAMES, Reference, make_reference
+from segway_env.references import Reference, make_reference
 
 __all__ = ["DEFAULT_MEASURED_NOISE", "RESET_OPTIONS", "SPEED_BOUND", "SegwayEnv"]
 
@@ -25,10 +35,8 @@ ObsType = NDArray[np.float32]
 
 #: Default sensor noise of ``SegwayMeasured-v0``: std of the cart position (m) and tilt (rad).
 DEFAULT_MEASURED_NOISE = (0.005, 0.002)
-#: Observation bounds of the velocities: |ẋ| in m/s and |θ̇| in rad/s (see ``observation_bounds``).
-SPEED_BOUND = 50.0
-#: The keys ``reset(options=...)`` accepts.
-RESET_OPTIONS = ("rider_mass", "reference", "initial_state")
+#: Steps of the first time grid; it doubles whenever an episode runs past it (no TimeLimit).
+_GRID_STEPS = 1024
 
 
 def _positive(name: str, value: float, hint: str = "") -> float:
@@ -164,7 +172,7 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         if observe not in ("state", "measured"):
             raise ValueError(f"observe must be 'state' or 'measured', got {observe!r}")
         self.observe = observe
-        self._reference_spec = self._check_reference(reference)
+        self._reference_spec = check_reference(reference)
         self.dt = _positive("dt", dt, " s")
         if not (isinstance(substeps, int) and substeps >= 1):
             raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
@@ -202,9 +210,29 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         meas_high = state_high if observe == "state" else state_high[[0, 2]]
         self._obs_high = np.concatenate([meas_high, [2 * self.track_limit, SPEED_BOUND]]).astype(np.float32)
         self.observation_space = spaces.Box(-self._obs_high, self._obs_high, dtype=np.float32)
+        self._neg_obs_high = -self._obs_high
+        self._noisy = bool(np.any(self.sensor_noise_std))
+        #: The validated settings that start an episode, shared with the vector env.
+        self.episode_config = EpisodeConfig(
+            params=self.params,
+            rider_mass_range=self.rider_mass_range,
+            reference=self._reference_spec,
+            initial_state_scale=self.initial_state_scale,
+            track_limit=self.track_limit,
+            fall_angle=self.fall_angle,
+            horizon=self.horizon,
+            pushes=self.pushes,
+            mass_step=self.mass_step,
+        )
 
         self._state = np.zeros(4)
         self._time = 0.0
+        # Step index of the episode, the time grid t_k and the lazily filled reference table r(t_k).
+        self._k = 0
+        self._times = shared_time_grid(self.dt, _GRID_STEPS)
+        self._ref_r = np.zeros(len(self._times))
+        self._ref_rd = np.zeros(len(self._times))
+        self._ref_filled = 0
         self._rider_mass = self.params.m
         self._plant = self.params
         self._reference: Reference = make_reference("step", np.random.default_rng(0))
@@ -216,13 +244,7 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
     # ------------------------------------------------------------------ validation helpers
     @staticmethod
     def _check_reference(reference: object) -> str | Reference:
-        if isinstance(reference, str):
-            if reference not in REFERENCE_NAMES:
-                raise ValueError(f"reference must be one of {REFERENCE_NAMES} or a Reference object, got {reference!r}")
-            return reference
-        if not callable(reference):
-            raise TypeError(f"reference must be a name or a callable t -> (r, r_dot), got {type(reference).__name__}")
-        return reference  # type: ignore[return-value]
+        return check_reference(reference)
 
     def _check_noise(self, std: float | Sequence[float] | None) -> FloatArray:
         n = 4 if self.observe == "state" else 2
@@ -247,55 +269,20 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - set(RESET_OPTIONS)
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed options are {list(RESET_OPTIONS)}")
-        rng = self.np_random
-
-        # Draw order is fixed (state, mass, reference, pushes) so seeds give the same episode.
-        if "initial_state" in options:
-            state = np.asarray(options["initial_state"], dtype=np.float64)
-            if state.shape != (4,) or not np.all(np.isfinite(state)):
-                raise ValueError(
-                    "options['initial_state'] must be 4 finite floats [x, x_dot, theta, theta_dot], "
-                    f"got {options['initial_state']!r}"
-                )
-            if (
-                abs(state[0]) > self.track_limit
-                or abs(state[2]) > self.fall_angle
-                or np.any(np.abs(state[[1, 3]]) > SPEED_BOUND)
-            ):
-                raise ValueError(
-                    f"options['initial_state'] = {state.tolist()} is outside the episode's domain: need |x| <= "
-                    f"track_limit={self.track_limit} m, |theta| <= fall_angle={self.fall_angle} rad "
-                    f"and speeds <= {SPEED_BOUND}"
-                )
-            state = state.copy()
-        else:
-            state = rng.uniform(-self.initial_state_scale, self.initial_state_scale, size=4)
-        if "rider_mass" in options:
-            mass = _positive("options['rider_mass']", options["rider_mass"], " kg")
-        elif self.rider_mass_range is not None:
-            mass = float(rng.uniform(self.rider_mass_range.low, self.rider_mass_range.high))
-        else:
-            mass = self.params.m
-        reference = self._check_reference(options.get("reference", self._reference_spec))
-        self._reference = make_reference(reference, rng, horizon=self.horizon)
-        if self.mass_step is not None and mass + self.mass_step.delta <= 0:
-            raise ValueError(
-                f"mass_step.delta={self.mass_step.delta} kg would make the rider mass "
-                f"{mass + self.mass_step.delta} kg <= 0; use a smaller cargo change"
-            )
-
+        episode = start_episode(self.episode_config, self.np_random, options)
+        state, mass = episode.state, episode.rider_mass
+        self._reference = episode.reference
         self._state = state
         self._time = 0.0
         self._rider_mass = mass
         self._plant = self.params.with_rider_mass(mass)
         self._delay_line = deque([0.0] * self.actuation_delay)
-        self._push_schedule = PushSchedule(self.pushes, rng)
+        self._push_schedule = episode.push_schedule
         self._mass_stepped = False
-        r, r_dot = self._reference(0.0)
+        self._k = 0
+        self._ref_filled = 0
+        self._fill_reference(0)
+        r, r_dot = self._ref_r[0], self._ref_rd[0]
         obs = self._observation(r, r_dot)
         info = self._info(r, r_dot, force=0.0, push=0.0, cost=self.weights.terms(state, r, r_dot, 0.0))
         if self.render_mode == "human":
@@ -303,10 +290,15 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         return obs, info
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (1,):
-            raise ValueError(f"action must have shape (1,), got {a.shape}; pass e.g. np.array([0.5], dtype=np.float32)")
-        a0 = float(a[0])
+        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
+            a0 = float(action[0])  # the common case, without a conversion
+        else:
+            a = np.asarray(action, dtype=np.float64)
+            if a.shape != (1,):
+                raise ValueError(
+                    f"action must have shape (1,), got {a.shape}; pass e.g. np.array([0.5], dtype=np.float32)"
+                )
+            a0 = float(a[0])
         if not math.isfinite(a0):
             raise ValueError(f"action must be finite, got {a0!r}")
         force = min(max(a0, -1.0), 1.0) * self.max_force
@@ -322,25 +314,53 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         push = self._push_schedule.force(self._time)
 
         # Cost of the period, evaluated at its start (state, reference and held force).
-        r, r_dot = self._reference(self._time)
+        k = self._k
+        if k + 1 >= self._ref_filled:
+            self._fill_reference(k + 1)
+        r, r_dot = self._ref_r[k], self._ref_rd[k]
         cost = self.weights.terms(self._state, r, r_dot, force / self.max_force)
         reward = -self.dt * float(sum(cost.values()))
 
-        self._state = rk4_step(self._state, (force, push), self.dt, self._plant, self.substeps)
-        self._time += self.dt
-        x, theta = float(self._state[0]), float(self._state[2])
-        finite = bool(np.all(np.isfinite(self._state)))
+        self._advance(force, push)
+        self._k = k + 1
+        self._time = float(self._times[k + 1])
+        x, x_dot, theta, theta_dot = self._state.tolist()
+        finite = math.isfinite(x) and math.isfinite(x_dot) and math.isfinite(theta) and math.isfinite(theta_dot)
         terminated = (not finite) or abs(theta) > self.fall_angle or abs(x) > self.track_limit
         if terminated:
             reward -= self.fall_penalty
         if not finite:  # cannot happen for finite inputs within a fall; guard the API anyway
             self._state = np.nan_to_num(self._state, nan=0.0, posinf=1e6, neginf=-1e6)
-        r, r_dot = self._reference(self._time)
+        r, r_dot = self._ref_r[k + 1], self._ref_rd[k + 1]
         obs = self._observation(r, r_dot)
         info = self._info(r, r_dot, force=force, push=push, cost=cost)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info
+
+    def _advance(self, force: float, push: float) -> None:
+        """Advance ``self._state`` by one control period ``dt`` with the held force ``force`` and push ``push`` (N).
+
+        The integration hook of :meth:`step`: RK4 of :func:`segway_env.dynamics.segway_rhs` here;
+        another backend (``SegwayRigid-v0``) overrides it and keeps everything else of the step.
+        """
+        self._state = rk4_step(self._state, (force, push), self.dt, self._plant, self.substeps)
+
+    def _fill_reference(self, needed: int) -> None:
+        """Evaluate the episode's reference on the time grid so that step index ``needed`` is covered."""
+        if needed >= len(self._times):  # no TimeLimit: the episode outgrew the grid
+            steps = len(self._times) - 1
+            while steps < needed:
+                steps *= 2
+            self._times = shared_time_grid(self.dt, steps)
+            self._ref_r = np.concatenate([self._ref_r[: self._ref_filled], np.zeros(steps + 1 - self._ref_filled)])
+            self._ref_rd = np.concatenate([self._ref_rd[: self._ref_filled], np.zeros(steps + 1 - self._ref_filled)])
+        start = self._ref_filled
+        stop = next_fill(start, needed, len(self._times))
+        r, r_dot = evaluate_reference(self._reference, self._times[start:stop])
+        self._ref_r[start:stop] = r
+        self._ref_rd[start:stop] = r_dot
+        self._ref_filled = stop
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode is None:
@@ -376,15 +396,19 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     def _observation(self, r: float, r_dot: float) -> ObsType:
         s = self._state
-        if self.observe == "state":
-            meas = s
-        else:
-            meas = np.array([s[0], s[2]])
-        if np.any(self.sensor_noise_std):
+        meas = s if self.observe == "state" else s[[0, 2]]
+        if self._noisy:
             meas = meas + self.np_random.normal(0.0, 1.0, size=meas.shape) * self.sensor_noise_std
+        n = len(meas)
+        obs64 = np.empty(n + 2)
+        obs64[:n] = meas
+        obs64[n] = r
+        obs64[n + 1] = r_dot
         # The bounds lie beyond every non-terminal state; clipping acts only after a fall.
-        obs = np.array([*meas, r, r_dot], dtype=np.float32)
-        return np.clip(obs, -self._obs_high, self._obs_high)
+        obs = obs64.astype(np.float32)
+        np.maximum(obs, self._neg_obs_high, out=obs)
+        np.minimum(obs, self._obs_high, out=obs)
+        return obs
 
     def _info(self, r: float, r_dot: float, *, force: float, push: float, cost: dict[str, Any]) -> dict[str, Any]:
         return {
