@@ -53,3 +53,12 @@ for _id, _kwargs in _IDS.items():
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs={**_kwargs, "dt": DT},
         )
+
+# The pymunk rigid-body backends (issue 7); pymunk itself is imported only when one is made.
+_RIGID_ENTRY_POINTS = {
+    "SegwayRigid-v0": "segway_env.rigid:SegwayRigidEnv",
+    "SegwayWheeled-v0": "segway_env.wheeled:SegwayWheeledEnv",
+}
+for _id, _entry_point in _RIGID_ENTRY_POINTS.items():
+    if _id not in registry:
+        register(id=_id, entry_point=_entry_point, max_episode_steps=MAX_EPISODE_STEPS, kwargs={"dt": DT})
