@@ -1,0 +1,160 @@
+r"""Discrete LQR state feedback with reference feed-forward (paper §4.2, Eqs. 21–26, and §6.2, Eq. 59)."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+
+from baselines._common import (
+    DEFAULT_MAX_FORCE,
+    STATE_OBS_NAMES,
+    ClassicalAgent,
+    FloatArray,
+    State,
+    check_matrix,
+    check_params,
+    check_weights,
+    design_model,
+    require_stable,
+)
+from segway_env import DT, CostWeights, SegwayParams
+
+__all__ = ["LQRAgent", "error_map"]
+
+
+def error_map() -> FloatArray:
+    """``E`` (4×6) with ``E @ [x, ẋ, θ, θ̇, r, ṙ] = [x − r, ẋ − ṙ, θ, θ̇]``, the tracking error."""
+    E = np.zeros((4, 6))
+    E[:, :4] = np.eye(4)
+    E[0, 4] = -1.0
+    E[1, 5] = -1.0
+    return E
+
+
+class LQRAgent(ClassicalAgent):
+    r"""Linear-quadratic regulator on the tracking error, designed on the nominal rider (``Segway-v0``).
+
+    The force is :math:`F_k = -K e_k` with the tracking error
+    :math:`e = [x - r,\ \dot x - \dot r,\ \theta,\ \dot\theta]`, and the action is
+    ``a = F / max_force``, clipped to [-1, 1].
+
+    Design
+    ------
+    ``K`` comes from :func:`control.dlqr` on the **exact zero-order-hold discretisation**
+    :math:`(A_d, B_d) = (e^{A\,dt}, \int_0^{dt} e^{A\tau}d\tau\,B)` of the corrected upright
+    linearisation (paper Eq. 12, :func:`segway_env.dynamics.linearize`) at the env's ``dt``, with
+    ``Q = weights.state_matrix`` and ``R = weights.input_matrix(max_force)`` (paper Eqs. 21–25).
+    Why ``dlqr`` rather than ``lqr``: the env holds the force constant over each period and its
+    reward is the cost sampled once per period times ``dt``, so in the linear regime
+    :math:`\sum_k dt\,(e_k^T Q e_k + R F_k^2)` *is* the discrete LQR cost of :math:`(A_d, B_d)`,
+    and ``dlqr`` is exactly optimal for the env's reward; ``lqr`` would ignore the hold (its gain
+    differs by about 10 % in the position entry at ``dt = 0.01`` s, although the closed-loop poles
+    barely move). Nominal closed-loop poles at ``dt = 0.01`` s, as ``ln(z)/dt``:
+    −12.55, −5.26, −1.18 ± 0.77j rad/s.
+
+    Reference feed-forward
+    ----------------------
+    Paper Eq. 59 writes :math:`u = -Kx + K_r r` with a scalar precompensator
+    :math:`K_r = -1 / (C (A - BK)^{-1} B)`. The cart position is a pure integrator at the upright
+    (the first column of ``A`` is zero), so that precompensator equals :math:`K_1`, the position
+    gain, and Eq. 59 is feedback on :math:`x - r`. Here the velocity error :math:`\dot x - \dot r`
+    is fed back as well (``Segway-v0`` observes ``ṙ``), which removes the lag on ramps and
+    sinusoids and leaves the step response unchanged. Either way the steady-state position error
+    to a constant ``r`` is zero, for every rider mass the loop stays stable at, because the
+    equilibrium of :math:`\dot s = (A - BK)s + BK[r, 0, 0, 0]^T` has ``x = r`` whatever ``A``.
+
+    Measured (``tests/baselines/test_tracking.py``)
+    ------------------------------------------------
+    1 m step, nominal rider (``gym.make("Segway-v0", rider_mass_range=None)``): 2 % settling
+    time about 3.6 s, steady-state error below 1 mm, overshoot about 4 %. Across rider masses
+    40–160 kg it never falls.
+
+    Parameters
+    ----------
+    params : SegwayParams, optional
+        Nominal design model (Table 1). Never the sampled rider mass.
+    max_force : float
+        Force scale of the env's action, N (``a = F / max_force``).
+    dt : float
+        Control period, s.
+    weights : CostWeights, optional
+        Cost weights; ``Q``, ``R`` default to the env's reward weights.
+    Q, R : array_like, optional
+        Explicit 4×4 (PSD) and 1×1 (PD, force in N) weights, overriding ``weights``.
+
+    Raises
+    ------
+    ValueError
+        Malformed weights, or a design whose nominal closed loop is not stable.
+
+    Examples
+    --------
+    >>> import gymnasium as gym
+    >>> import segway_env
+    >>> from baselines import LQRAgent
+    >>> env = gym.make("Segway-v0", rider_mass_range=None)
+    >>> agent = LQRAgent()
+    >>> obs, info = env.reset(seed=0, options={"reference": "step"})
+    >>> for _ in range(600):
+    ...     action, _ = agent.predict(obs)
+    ...     obs, reward, terminated, truncated, info = env.step(action)
+    >>> bool(abs(info["state"][0] - 1.0) < 0.05 and not terminated)
+    True
+    """
+
+    env_id: ClassVar[str] = "Segway-v0"
+    name: ClassVar[str] = "LQR"
+    obs_names: ClassVar[tuple[str, ...]] = STATE_OBS_NAMES
+
+    def __init__(
+        self,
+        *,
+        params: SegwayParams | None = None,
+        max_force: float = DEFAULT_MAX_FORCE,
+        dt: float = DT,
+        weights: CostWeights | None = None,
+        Q: ArrayLike | None = None,
+        R: ArrayLike | None = None,
+    ) -> None:
+        super().__init__(max_force=max_force, dt=dt)
+        self.params = check_params(params)
+        self.weights = check_weights(weights)
+        self.Q = check_matrix("Q", self.weights.state_matrix if Q is None else Q, (4, 4), symmetric="psd")
+        self.R = check_matrix(
+            "R", self.weights.input_matrix(self.max_force) if R is None else R, (1, 1), symmetric="pd"
+        )
+        self.A, self.B, self.Ad, self.Bd = design_model(self.params, self.dt)
+        K, _, poles = control.dlqr(self.Ad, self.Bd, self.Q, self.R)
+        #: State-feedback gain on the tracking error, N per unit of ``[m, m/s, rad, rad/s]``, shape (1, 4).
+        self.K: FloatArray = np.asarray(K, dtype=np.float64)
+        #: Nominal closed-loop poles, the eigenvalues of ``Ad − Bd K`` (z-plane).
+        self.poles: FloatArray = np.asarray(poles)
+        require_stable("LQRAgent", self.poles, discrete=True)
+        # Action per observation component: a = gain @ obs.
+        self._gain: FloatArray = -(self.K @ error_map()) / self.max_force
+
+    @property
+    def reference_gain(self) -> float:
+        """Paper Eq. 59's precompensator ``K_r = −1 / (C (Ad − Bd K − I)^{-1} Bd)`` (discrete), N/m.
+
+        It equals ``K[0, 0]`` (the position gain) because ``x`` is a pure integrator at the upright.
+        """
+        C = np.array([[1.0, 0.0, 0.0, 0.0]])
+        dc = C @ np.linalg.solve(np.eye(4) - (self.Ad - self.Bd @ self.K), self.Bd)
+        return float(1.0 / dc[0, 0])
+
+    def _initial_state(self, obs: FloatArray) -> State | None:
+        return None
+
+    def _control(self, obs: FloatArray, state: State | None) -> tuple[FloatArray, State | None]:
+        return obs @ self._gain[0], None
+
+    def as_statespace(self) -> Any:
+        """The static discrete controller ``a = D @ obs`` at ``dt``, inputs ``x, x_dot, theta, theta_dot, r, r_dot``."""
+        return self._statespace(np.zeros((0, 0)), np.zeros((0, 6)), np.zeros((1, 0)), self._gain, self.dt)
+
+    def __repr__(self) -> str:
+        return f"LQRAgent(K={np.round(self.K, 3).tolist()}, max_force={self.max_force}, dt={self.dt})"

@@ -1,0 +1,171 @@
+r"""LQR on a steady-state Kalman estimate from the measured outputs (paper §4.3–4.4, Eqs. 28–33)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import control
+import numpy as np
+
+from baselines._common import (
+    DEFAULT_MAX_FORCE,
+    MEASURED_OBS_NAMES,
+    ClassicalAgent,
+    FloatArray,
+    State,
+    check_nonnegative,
+    check_positive,
+    require_stable,
+)
+from baselines.lqr import LQRAgent
+from segway_env import DT, CostWeights, SegwayParams
+from segway_env.dynamics import OUTPUT_MATRIX
+from segway_env.env import DEFAULT_MEASURED_NOISE
+
+__all__ = ["ObserverLQRAgent"]
+
+
+class ObserverLQRAgent(ClassicalAgent):
+    r"""The LQR gain of :class:`LQRAgent` applied to a Kalman estimate of the state (``SegwayMeasured-v0``).
+
+    The agent sees only ``y = [x, θ] + v`` (paper Eq. 13, ``C = OUTPUT_MATRIX``) and the
+    reference; it reconstructs ``ẋ`` and ``θ̇`` with a steady-state discrete Kalman filter on the
+    exact ZOH model :math:`(A_d, B_d)` at ``dt``, in the *current-estimate* form (the measurement
+    taken at step ``k`` corrects the estimate used at step ``k``, no extra period of lag):
+
+    .. math::
+
+        \hat s_{k|k} = \hat s_{k|k-1} + M (y_k - C \hat s_{k|k-1}), \qquad
+        F_k = -K (\hat s_{k|k} - [r_k, \dot r_k, 0, 0]^T), \qquad
+        \hat s_{k+1|k} = A_d \hat s_{k|k} + B_d F_k .
+
+    This is paper Eq. 32 sampled, with the control law of Eq. 33. ``M = P Cᵀ (C P Cᵀ + R_v)⁻¹``
+    comes from the a-priori covariance ``P`` returned by :func:`control.dlqe` (whose own gain
+    ``L = A_d M`` is the one-step predictor form). Noise model:
+
+    - measurement noise ``R_v = diag(noise_std²)``, by default the std of ``SegwayMeasured-v0``
+      (:data:`segway_env.env.DEFAULT_MEASURED_NOISE`, 5 mm and 2 mrad);
+    - process noise: a force disturbance entering like the cart force, ``G = B_d`` with std
+      ``process_noise_std`` N (default 100 N), which stands for unmodelled forces, pushes and the
+      rider-mass mismatch. With 20 N the filter trusts the nominal model so much that a 160 kg
+      rider overshoots a 1 m step by 35 cm; with 100 N the overshoot is 2 cm and the estimation
+      error poles sit near −40 ± 40j rad/s, at the price of noisier velocity estimates.
+
+    The filter is fed the force the agent *commanded*, clipped to ``±max_force`` (and to
+    ``±force_limit`` if the agent is told the actuator limit): the agent cannot see the applied
+    force. An env with ``actuation_delay`` breaks that assumption — the filter then believes in
+    a force that has not acted yet — and the estimate is biased during every transient.
+
+    By the separation principle the nominal closed loop has the poles of ``A_d − B_d K`` (the
+    LQR) and of ``A_d − L C`` (the filter); both are checked at construction.
+
+    Memory (``state``)
+    ------------------
+    ``(s_pred,)``: the a-priori estimate :math:`\hat s_{k|k-1}`, shape ``(n, 4)``. A fresh episode
+    starts from the first measurement with zero velocities, :math:`[y_x, 0, y_\theta, 0]`. The
+    a-posteriori estimate of the last call is kept in :attr:`last_estimate` for plots.
+
+    Measured (``tests/baselines/test_tracking.py``)
+    ------------------------------------------------
+    1 m step on ``SegwayMeasured-v0`` with its default noise, nominal rider: 2 % settling time
+    about 3.5 s (close to the full-state LQR), steady-state error a few mm (the noise); never falls
+    for rider masses 40–160 kg.
+
+    Parameters
+    ----------
+    params, max_force, dt, weights
+        As :class:`LQRAgent` (the same gain is used).
+    noise_std : (float, float)
+        Measurement noise std of position (m) and tilt (rad) assumed by the filter.
+    process_noise_std : float
+        Std of the force disturbance assumed by the filter, N per sample.
+    force_limit : float, optional
+        Actuator saturation the agent knows about, N; the filter's input is clipped to it.
+    """
+
+    env_id: ClassVar[str] = "SegwayMeasured-v0"
+    name: ClassVar[str] = "Kalman-LQR"
+    obs_names: ClassVar[tuple[str, ...]] = MEASURED_OBS_NAMES
+
+    def __init__(
+        self,
+        *,
+        params: SegwayParams | None = None,
+        max_force: float = DEFAULT_MAX_FORCE,
+        dt: float = DT,
+        weights: CostWeights | None = None,
+        noise_std: Sequence[float] = DEFAULT_MEASURED_NOISE,
+        process_noise_std: float = 100.0,
+        force_limit: float | None = None,
+    ) -> None:
+        super().__init__(max_force=max_force, dt=dt)
+        self.lqr = LQRAgent(params=params, max_force=max_force, dt=dt, weights=weights)
+        self.params = self.lqr.params
+        self.K = self.lqr.K
+        self.Ad, self.Bd = self.lqr.Ad, self.lqr.Bd
+        std = np.asarray(noise_std, dtype=np.float64)
+        if std.shape != (2,) or not np.all(np.isfinite(std)) or np.any(std <= 0.0):
+            raise ValueError(
+                "noise_std must be two finite stds > 0 (position in m, tilt in rad), got "
+                f"{noise_std!r}; e.g. noise_std=(0.005, 0.002)"
+            )
+        self.noise_std = (float(std[0]), float(std[1]))
+        self.process_noise_std = check_positive("process_noise_std", process_noise_std, "N")
+        self.force_limit = (
+            None if force_limit is None else min(check_nonnegative("force_limit", force_limit, "N"), self.max_force)
+        )
+        self.C = np.array(OUTPUT_MATRIX)
+        Rv = np.diag(std**2)
+        L, P, est_poles = control.dlqe(self.Ad, self.Bd, self.C, np.array([[self.process_noise_std**2]]), Rv)
+        #: A-priori steady-state error covariance of the filter, shape (4, 4).
+        self.P: FloatArray = np.asarray(P)
+        #: Predictor gain of :func:`control.dlqe`, ``L = Ad M``, shape (4, 2).
+        self.L: FloatArray = np.asarray(L)
+        #: Current-estimate (filter) gain, shape (4, 2).
+        self.M: FloatArray = self.P @ self.C.T @ np.linalg.inv(self.C @ self.P @ self.C.T + Rv)
+        #: Poles of the estimation error, eigenvalues of ``Ad − L C``.
+        self.estimator_poles: FloatArray = np.asarray(est_poles)
+        require_stable("ObserverLQRAgent (Kalman filter)", self.estimator_poles, discrete=True)
+        self.poles: FloatArray = np.concatenate([self.lqr.poles, self.estimator_poles])
+        self._ref_map = np.zeros((4, 2))
+        self._ref_map[0, 0] = 1.0
+        self._ref_map[1, 1] = 1.0
+        self.last_estimate: FloatArray = np.zeros((0, 4))
+
+    def _initial_state(self, obs: FloatArray) -> State | None:
+        s = np.zeros((obs.shape[0], 4))
+        s[:, 0] = obs[:, 0]
+        s[:, 2] = obs[:, 1]
+        return (s,)
+
+    def _control(self, obs: FloatArray, state: State | None) -> tuple[FloatArray, State | None]:
+        if state is None:  # pragma: no cover - predict always passes a state for stateful agents
+            raise RuntimeError("ObserverLQRAgent._control needs a state")
+        s_pred = state[0]
+        innovation = obs[:, :2] - s_pred @ self.C.T
+        s_post = s_pred + innovation @ self.M.T
+        error = s_post - obs[:, 2:] @ self._ref_map.T
+        force = -(error @ self.K.T)[:, 0]
+        limit = self.max_force if self.force_limit is None else self.force_limit
+        applied = np.clip(force, -limit, limit)
+        s_next = s_post @ self.Ad.T + applied[:, None] @ self.Bd.T
+        self.last_estimate = s_post
+        return force / self.max_force, (s_next,)
+
+    def as_statespace(self) -> Any:
+        r"""The linear (unsaturated) observer-controller at ``dt``, state :math:`\hat s_{k|k-1}`.
+
+        Inputs ``y_x, y_theta, r, r_dot``; output ``a``. With ``Φ = I − M C`` and
+        ``A_K = A_d − B_d K``: ``A = A_K Φ``, ``B = [A_K M, B_d K E]``, ``C = −K Φ / F_max``,
+        ``D = [−K M, K E] / F_max``, where ``E`` maps ``[r, ṙ]`` into the state.
+        """
+        I4 = np.eye(4)
+        phi = I4 - self.M @ self.C
+        AK = self.Ad - self.Bd @ self.K
+        KE = self.K @ self._ref_map
+        A = AK @ phi
+        B = np.hstack([AK @ self.M, self.Bd @ KE])
+        C = -(self.K @ phi) / self.max_force
+        D = np.hstack([-(self.K @ self.M), KE]) / self.max_force
+        return self._statespace(A, B, C, D, self.dt)
