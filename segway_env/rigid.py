@@ -43,6 +43,7 @@ from segway_env.params import SegwayParams
 __all__ = [
     "RIGID_SUBSTEPS",
     "SOLVER_ITERATIONS",
+    "PickleByReplay",
     "PymunkWorld",
     "RigidSegway",
     "SegwayRigidEnv",
@@ -102,7 +103,43 @@ class PymunkWorld(Protocol):
         ...
 
 
-class RigidSegway:
+class PickleByReplay:
+    """Pickling of a pymunk world by replaying its inputs, so a copy continues bit-identically.
+
+    pymunk pickles bodies and contacts but not the impulses its solver caches in the joints for
+    warm starting, so an unpickled space drifts from the original by about 1e-6 after one step.
+    A world instead pickles its constructor arguments and the log of its inputs (``advance`` calls
+    and rider-mass changes) and rebuilds itself by replaying them: deterministic, hence exact.
+    Replaying a 1000-step episode takes well under a second.
+    """
+
+    _init_args: tuple[Any, ...]
+    _init_kwargs: dict[str, Any]
+    _log: list[tuple[Any, ...]]
+
+    def _start_log(self, *args: Any, **kwargs: Any) -> None:
+        self._init_args, self._init_kwargs, self._log = args, kwargs, []
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"args": self._init_args, "kwargs": self._init_kwargs, "log": list(self._log)}
+
+    def __setstate__(self, saved: dict[str, Any]) -> None:
+        self.__init__(*saved["args"], **saved["kwargs"])  # type: ignore[misc]
+        for entry in saved["log"]:
+            if entry[0] == "mass":
+                self.rider_mass = entry[1]
+            else:
+                _, force, push, dt, substeps = entry
+                self.advance(force=force, push=push, dt=dt, substeps=substeps)
+
+    # provided by the world classes
+    rider_mass: float
+
+    def advance(self, *, force: float, push: float, dt: float, substeps: int) -> None:
+        raise NotImplementedError
+
+
+class RigidSegway(PickleByReplay):
     """The cart-and-rider machine as a pymunk space, stepped with forces held over a period.
 
     Parameters
@@ -143,6 +180,7 @@ class RigidSegway:
         self.pivot = pymunk.PivotJoint(self.cart, self.rider, (0.0, 0.0), (0.0, -params.l))
         self.space.add(self.cart, self.rider, self.groove, self.pivot)
         self._place(s)
+        self._start_log(params, s, iterations=iterations)
 
     def _place(self, s: FloatArray) -> None:
         x, xdot, theta, omega = (float(v) for v in s)
@@ -170,6 +208,7 @@ class RigidSegway:
         if not (math.isfinite(mass) and mass > 0):
             raise ValueError(f"rider_mass must be a finite number > 0 kg, got {mass!r}")
         self.rider.mass = float(mass)
+        self._log.append(("mass", float(mass)))
 
     @property
     def pivot_gap(self) -> float:
@@ -212,6 +251,7 @@ class RigidSegway:
         check_positive_int("substeps", substeps)
         if not (math.isfinite(force) and math.isfinite(push)):
             raise ValueError(f"force and push must be finite (N), got force={force!r}, push={push!r}")
+        self._log.append(("advance", force, push, dt, substeps))
         h = dt / substeps
         b = self.params.b
         for _ in range(substeps):

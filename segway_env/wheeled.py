@@ -38,8 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from segway_env.params import SegwayParams
 from segway_env.rendering import SegwayRenderer
 from segway_env.rigid import (
-    RIGID_SUBSTEPS,
-    SOLVER_ITERATIONS,
+    PickleByReplay,
     PymunkWorld,
     SegwayRigidEnv,
     check_positive_int,
@@ -48,9 +47,21 @@ from segway_env.rigid import (
 )
 from segway_env.terrain import Terrain, make_terrain
 
-__all__ = ["SegwayWheeledEnv", "TerrainRenderer", "WheelParams", "WheeledSegway"]
+__all__ = [
+    "WHEELED_SOLVER_ITERATIONS",
+    "WHEELED_SUBSTEPS",
+    "SegwayWheeledEnv",
+    "TerrainRenderer",
+    "WheelParams",
+    "WheeledSegway",
+]
 
 FloatArray = NDArray[np.float64]
+
+#: Default sub-steps per control period of the wheeled env (``h = 0.5 ms`` at ``dt = 0.01`` s).
+WHEELED_SUBSTEPS = 20
+#: Default solver iterations of the wheeled env: the 106 kg load on a 4 kg wheel converges slowly.
+WHEELED_SOLVER_ITERATIONS = 30
 
 #: Allowed contact overlap, m (pymunk's default 0.1 is in "pixels": far too loose in metres).
 _COLLISION_SLOP = 1.0e-3
@@ -94,7 +105,7 @@ def _segment_distance(px: float, py: float, xs: FloatArray, ys: FloatArray) -> f
     return float(np.min(np.hypot(ax + t * dx - px, ay + t * dy - py)))
 
 
-class WheeledSegway:
+class WheeledSegway(PickleByReplay):
     """The platform and rider on a wheel rolling on a terrain polyline, as a pymunk space.
 
     Parameters
@@ -128,7 +139,7 @@ class WheeledSegway:
         ground: tuple[FloatArray, FloatArray],
         state: ArrayLike,
         *,
-        iterations: int = SOLVER_ITERATIONS,
+        iterations: int = WHEELED_SOLVER_ITERATIONS,
     ) -> None:
         if not isinstance(params, SegwayParams):
             raise TypeError(f"params must be a SegwayParams, got {type(params).__name__}")
@@ -167,6 +178,7 @@ class WheeledSegway:
         self.pivot = pymunk.PivotJoint(self.platform, self.rider, (0.0, 0.0), (0.0, -params.l))
         self.space.add(self.wheel, self.platform, self.rider, tyre, *segments, self.axle, self.pivot)
         self._place(s)
+        self._start_log(params, wheel, (xs, ys), s, iterations=iterations)
 
     def ground_height(self, x: float) -> float:
         """Terrain height below ``x`` (m), linear between the polyline's points."""
@@ -222,6 +234,7 @@ class WheeledSegway:
         if not (math.isfinite(mass) and mass > 0):
             raise ValueError(f"rider_mass must be a finite number > 0 kg, got {mass!r}")
         self.rider.mass = float(mass)
+        self._log.append(("mass", float(mass)))
 
     @property
     def clearance(self) -> float:
@@ -244,6 +257,7 @@ class WheeledSegway:
         check_positive_int("substeps", substeps)
         if not (math.isfinite(force) and math.isfinite(push)):
             raise ValueError(f"force and push must be finite (N), got force={force!r}, push={push!r}")
+        self._log.append(("advance", force, push, dt, substeps))
         h = dt / substeps
         radius, b = self.wheel_params.radius, self.params.b
         for _ in range(substeps):
@@ -340,7 +354,10 @@ class SegwayWheeledEnv(SegwayRigidEnv):
     wheel : WheelParams, optional
         Wheel radius (m), mass (kg, part of ``params.M``) and tyre friction coefficient.
     substeps, solver_iterations : int, optional
-        pymunk sub-steps per control period and solver iterations (as ``SegwayRigid-v0``).
+        pymunk sub-steps per control period (default :data:`WHEELED_SUBSTEPS`, ``h = 0.5 ms``) and
+        solver iterations (default :data:`WHEELED_SOLVER_ITERATIONS`), chosen by measurement
+        (``docs/rigid_body.md``): with 10 and 10 the flat-ground run drifts 1 cm from its
+        Lagrangian equivalent over 10 s, with 20 and 30 under 1 mm.
     **kwargs
         Every other keyword argument of :class:`segway_env.SegwayEnv`.
 
@@ -355,7 +372,7 @@ class SegwayWheeledEnv(SegwayRigidEnv):
 
     Version History
     ---------------
-    - v0: initial release (pymunk 7, 10 sub-steps, 10 solver iterations, 0.24 m / 4 kg wheel, μ = 0.9).
+    - v0: initial release (pymunk 7, 20 sub-steps, 30 solver iterations, 0.24 m / 4 kg wheel, μ = 0.9).
     """
 
     def __init__(
@@ -364,8 +381,8 @@ class SegwayWheeledEnv(SegwayRigidEnv):
         *,
         terrain: str | Terrain = "flat",
         wheel: WheelParams | None = None,
-        substeps: int = RIGID_SUBSTEPS,
-        solver_iterations: int = SOLVER_ITERATIONS,
+        substeps: int = WHEELED_SUBSTEPS,
+        solver_iterations: int = WHEELED_SOLVER_ITERATIONS,
         **kwargs: Any,
     ) -> None:
         self.terrain = make_terrain(terrain)
