@@ -50,6 +50,7 @@ for _id, _kwargs in _IDS.items():
         register(
             id=_id,
             entry_point="segway_env.env:SegwayEnv",
+            vector_entry_point="segway_env.vector:SegwayVectorEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs={**_kwargs, "dt": DT},
         )

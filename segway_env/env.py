@@ -284,7 +284,7 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self._fill_reference(0)
         r, r_dot = self._ref_r[0], self._ref_rd[0]
         obs = self._observation(r, r_dot)
-        info = self._info(r, r_dot, force=0.0, push=0.0, cost=self.weights.terms(state, r, r_dot, 0.0))
+        info = self._info(r, r_dot, force=0.0, push=0.0, cost=self._cost(r, r_dot, 0.0))
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -318,7 +318,7 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         if k + 1 >= self._ref_filled:
             self._fill_reference(k + 1)
         r, r_dot = self._ref_r[k], self._ref_rd[k]
-        cost = self.weights.terms(self._state, r, r_dot, force / self.max_force)
+        cost = self._cost(r, r_dot, force / self.max_force)
         reward = -self.dt * float(sum(cost.values()))
 
         self._advance(force, push)
@@ -345,6 +345,16 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         another backend (``SegwayRigid-v0``) overrides it and keeps everything else of the step.
         """
         self._state = rk4_step(self._state, (force, push), self.dt, self._plant, self.substeps)
+
+    def _cost(self, r: float, r_dot: float, action: float) -> dict[str, float]:
+        """Cost-rate terms (per s) of the current state, as floats.
+
+        Evaluated on a one-row batch so that every square is an array square (``x * x``, exact
+        to rounding) rather than a float64-scalar power (``libm pow``, off by one ulp about once
+        in a thousand): the vector env's rows then get the very same bits.
+        """
+        terms = self.weights.terms(self._state[None, :], r, r_dot, action)
+        return {key: float(np.reshape(value, -1)[0]) for key, value in terms.items()}
 
     def _fill_reference(self, needed: int) -> None:
         """Evaluate the episode's reference on the time grid so that step index ``needed`` is covered."""
