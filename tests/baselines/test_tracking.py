@@ -1,0 +1,179 @@
+"""Closed-loop behaviour on the nonlinear env: the numbers the docstrings and the README quote.
+
+Every expectation here was measured (``segway-paper`` prints the same figures); a failing test
+means the behaviour changed, not that a tolerance needs loosening.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from baselines import LQRAgent, MRACAgent, ObserverLQRAgent, PIDAgent, rollout, step_metrics
+from tests.baselines.conftest import step_episode
+
+MASSES = (40.0, 70.0, 100.0, 130.0, 160.0)
+
+# 1 m step from rest at the nominal 100 kg rider: (settling time 2 % bound s, steady-state error bound m).
+# Measured: LQR 2.87 s / <0.1 mm, Kalman-LQR 2.83 s / ~9 mm (sensor noise makes the cart wander),
+# MRAC 2.86 s / <0.1 mm, PID 4.45 s / 13 mm (its slow angle-integrator mode is still decaying at 10 s).
+NOMINAL_STEP = {
+    "LQRAgent": (3.2, 1e-3),
+    "ObserverLQRAgent": (3.5, 0.02),
+    "MRACAgent": (3.2, 1e-3),
+    "PIDAgent": (5.0, 0.02),
+}
+
+
+def test_nominal_step(agent: Any) -> None:
+    ep = step_episode(agent)
+    m = step_metrics(ep)
+    settle, sse = NOMINAL_STEP[type(agent).__name__]
+    assert not ep.fell
+    assert m["settling_time"] <= settle
+    assert m["steady_state_error"] <= sse
+    assert m["overshoot"] <= 0.05
+    # The cart first backs off (the rider has to lean forward before the cart can go forward).
+    assert ep.states[:, 0].min() < -0.1
+    assert m["max_tilt"] < 0.2
+
+
+def test_pid_is_slower_and_costlier_than_lqr() -> None:
+    lqr, pid = step_episode(LQRAgent()), step_episode(PIDAgent())
+    assert step_metrics(pid)["settling_time"] > 1.3 * step_metrics(lqr)["settling_time"]
+    assert -pid.rewards.sum() > -lqr.rewards.sum()
+
+
+def test_lqr_is_optimal_for_the_reward_near_the_upright() -> None:
+    """Small step: the LQR (same weights as the reward) beats every other agent's return."""
+    returns = {}
+    for agent in (LQRAgent(), MRACAgent(), PIDAgent()):
+        env = gym.make("Segway-v0", rider_mass_range=None)
+        ep = rollout(agent, env, seed=0, options={"reference": "step", "initial_state": [0.05, 0.0, 0.02, 0.0]})
+        returns[agent.name] = ep.rewards.sum()
+    assert returns["LQR"] >= max(returns.values()) - 1e-9
+
+
+@pytest.mark.parametrize("rider_mass", MASSES)
+def test_mass_sweep_step_stays_up(agent: Any, rider_mass: float) -> None:
+    """Every agent keeps every rider of 40–160 kg upright on a 1 m step and settles inside 7 s."""
+    ep = step_episode(agent, rider_mass=rider_mass)
+    assert not ep.fell
+    assert step_metrics(ep)["settling_time"] < 7.0
+
+
+def test_mrac_makes_the_step_response_mass_invariant() -> None:
+    """Adaptation at work: LQR's settling time spreads over ~3 s across 40–160 kg, MRAC's over < 0.1 s."""
+    lqr = [step_metrics(step_episode(LQRAgent(), rider_mass=m))["settling_time"] for m in MASSES]
+    mrac = [step_metrics(step_episode(MRACAgent(), rider_mass=m))["settling_time"] for m in MASSES]
+    assert max(lqr) - min(lqr) > 2.0
+    assert max(mrac) - min(mrac) < 0.1
+    # Table 2's rate 5e3 (in N) barely adapts: the spread stays LQR-like.
+    table2 = [
+        step_metrics(step_episode(MRACAgent(gamma_x=5e3, gamma_r=5e3), rider_mass=m))["settling_time"]
+        for m in (40.0, 100.0)
+    ]
+    assert table2[0] - table2[1] > 2.0
+
+
+def _sine_falls(agent: Any, rider_mass: float) -> bool:
+    env = gym.make(agent.env_id, rider_mass_range=None)
+    return rollout(agent, env, seed=0, options={"reference": "sine", "rider_mass": rider_mass}).fell
+
+
+@pytest.mark.parametrize("cls", [LQRAgent, ObserverLQRAgent, MRACAgent], ids=lambda c: c.__name__)
+def test_sine_sweep_model_based_agents_never_fall(cls: type) -> None:
+    agent = cls()
+    assert not any(_sine_falls(agent, m) for m in MASSES)
+
+
+def test_sine_sweep_pid_drops_heavy_riders() -> None:
+    """Honest record: the cascade PID drops riders of 130 kg and more on a 1 m, 1 rad/s sine (within 1 s)."""
+    agent = PIDAgent()
+    falls = {m: _sine_falls(agent, m) for m in MASSES}
+    assert falls == {40.0: False, 70.0: False, 100.0: False, 130.0: True, 160.0: True}
+
+
+def test_kalman_estimate_converges_from_a_wrong_initial_estimate() -> None:
+    agent = ObserverLQRAgent()
+    env = gym.make("SegwayMeasured-v0", rider_mass_range=None)
+    obs, info = env.reset(seed=4, options={"reference": "step", "initial_state": [0.0, 0.0, 0.03, 0.0]})
+    wrong = info["state"] + np.array([0.3, -0.5, -0.05, 0.4])
+    state: Any = (wrong[None, :],)
+    errors = []
+    for _ in range(300):
+        action, state = agent.predict(obs[None, :], state=state)
+        errors.append(agent.last_estimate[0] - info["state"])
+        obs, _, terminated, _, info = env.step(action[0])
+        assert not terminated
+    err = np.abs(np.array(errors))
+    assert err[0, 0] > 0.1 and err[0, 1] > 0.1  # still wrong after the first correction
+    # After 1 s the errors are at the level the sensor noise (5 mm, 2 mrad) allows.
+    late = np.sqrt(np.mean(err[100:] ** 2, axis=0))
+    assert late[0] < 0.005 and late[2] < 0.002
+    assert late[1] < 0.02 * err[0, 1] and late[3] < 0.2
+
+
+def test_kalman_without_noise_is_exact_at_the_nominal_rider() -> None:
+    """The paper's "error ≈ 1e-16" needs no noise, an exact initial estimate and the linear regime."""
+    agent = ObserverLQRAgent()
+    env = gym.make("SegwayMeasured-v0", rider_mass_range=None, sensor_noise_std=0.0)
+    obs, info = env.reset(seed=0, options={"reference": "step", "initial_state": [0.0, 0.0, 0.0, 0.0]})
+    state = None
+    worst = 0.0
+    for _ in range(500):
+        action, state = agent.predict(obs, state=state)
+        worst = max(worst, float(np.abs(agent.last_estimate[0] - info["state"]).max()))
+        obs, _, _, _, info = env.step(action)
+    assert 1e-6 < worst < 0.05  # not 1e-16: the plant is nonlinear (tilts of 0.1 rad), the filter linear
+
+
+def _long_noisy_run(agent: MRACAgent, rider_mass: float, steps: int = 6000) -> tuple[bool, Any]:
+    env = gym.make(
+        "Segway-v0",
+        rider_mass_range=None,
+        max_episode_steps=steps,
+        horizon=steps * 0.01,
+        sensor_noise_std=[0.01, 0.01, 0.005, 0.02],
+    )
+    ep = rollout(agent, env, seed=1, options={"reference": "random", "rider_mass": rider_mass}, steps=steps)
+    return ep.fell, ep.memories
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rider_mass", [40.0, 160.0])
+def test_mrac_gains_stay_bounded_over_long_noisy_runs(rider_mass: float) -> None:
+    """60 s of noisy sensors and a random reference: σ-modification keeps the gains near the design.
+
+    The reference (seed 1) jumps by 2.3 m at t = 6.6 s; with a 160 kg rider LQR and PID fall
+    there, MRAC survives with every modification, its gains swinging far during that transient.
+    """
+    drift = {}
+    for modification in ("none", "sigma", "projection"):
+        agent = MRACAgent(modification=modification, projection_radius=0.05)
+        fell, memories = _long_noisy_run(agent, rider_mass)
+        assert not fell
+        kx = np.array([m[1][0] for m in memories])
+        rel = np.linalg.norm(kx - agent.kx0, axis=1) / np.linalg.norm(agent.kx0)
+        assert np.all(np.isfinite(rel))
+        drift[modification] = rel
+    # Without modification the gains keep what they learnt in transients and noise: 7.5 % (40 kg)
+    # and 23 % (160 kg) away from the design after 60 s. σ-modification pulls them back (1.4 %, 2.3 %),
+    # projection never lets them leave the 5 % ball.
+    assert drift["none"][-1] > 0.05
+    assert drift["sigma"][-1] < 0.05 and drift["sigma"][-1] < 0.5 * drift["none"][-1]
+    assert drift["sigma"].max() < 1.0
+    assert drift["projection"].max() <= 0.05 + 1e-12
+
+
+def test_mrac_neural_element_adapts_and_stays_bounded() -> None:
+    agent = MRACAgent(hidden_units=8, modification="sigma")
+    ep = step_episode(agent, rider_mass=40.0)
+    assert not ep.fell
+    w = np.array([m[3][0] for m in ep.memories])
+    assert w.shape == (len(ep.memories), 8)
+    assert np.abs(w).max() > 0.0 and np.all(np.isfinite(w))
+    assert step_metrics(ep)["settling_time"] < 3.5
