@@ -56,10 +56,20 @@ for _id, _kwargs in _IDS.items():
         )
 
 # The pymunk rigid-body backends (issue 7); pymunk itself is imported only when one is made.
+# ``*Measured-v0`` observe as ``SegwayMeasured-v0``; RIGID_IDS maps each Lagrangian id to its twin.
 _RIGID_ENTRY_POINTS = {
-    "SegwayRigid-v0": "segway_env.rigid:SegwayRigidEnv",
-    "SegwayWheeled-v0": "segway_env.wheeled:SegwayWheeledEnv",
+    "SegwayRigid-v0": ("segway_env.rigid:SegwayRigidEnv", "state"),
+    "SegwayRigidMeasured-v0": ("segway_env.rigid:SegwayRigidEnv", "measured"),
+    "SegwayWheeled-v0": ("segway_env.wheeled:SegwayWheeledEnv", "state"),
+    "SegwayWheeledMeasured-v0": ("segway_env.wheeled:SegwayWheeledEnv", "measured"),
 }
-for _id, _entry_point in _RIGID_ENTRY_POINTS.items():
+RIGID_IDS = {"Segway-v0": "SegwayRigid-v0", "SegwayMeasured-v0": "SegwayRigidMeasured-v0"}
+WHEELED_IDS = {"Segway-v0": "SegwayWheeled-v0", "SegwayMeasured-v0": "SegwayWheeledMeasured-v0"}
+for _id, (_entry_point, _observe) in _RIGID_ENTRY_POINTS.items():
     if _id not in registry:
-        register(id=_id, entry_point=_entry_point, max_episode_steps=MAX_EPISODE_STEPS, kwargs={"dt": DT})
+        register(
+            id=_id,
+            entry_point=_entry_point,
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={"observe": _observe, "dt": DT},
+        )

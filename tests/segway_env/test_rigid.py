@@ -93,6 +93,10 @@ def test_registration() -> None:
         assert type(env.unwrapped) is cls
         assert env.observation_space == gym.make("Segway-v0").observation_space
         assert env.action_space == gym.make("Segway-v0").action_space
+    for twins in (segway_env.RIGID_IDS, segway_env.WHEELED_IDS):
+        for lagrangian_id, twin_id in twins.items():
+            assert gym.make(twin_id).observation_space == gym.make(lagrangian_id).observation_space
+            assert gym.spec(twin_id).max_episode_steps == gym.spec(lagrangian_id).max_episode_steps
 
 
 @pytest.mark.parametrize(("env_id", "kwargs"), VARIANTS, ids=NAMES)
