@@ -1,0 +1,126 @@
+"""Console scripts: ``segway-leaderboard`` (the project's main job) and ``segway-eval``.
+
+``segway-leaderboard --out out/leaderboard`` runs every default agent on every scenario and writes
+the board; ``segway-eval --agent NAME --scenario NAME --out DIR`` runs one agent (and MRAC, which
+every score needs) on one scenario, or on ``all``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from eval.leaderboard import DEFAULT_AGENTS, run_leaderboard, write_board
+from eval.registry import agent_names
+from eval.scenarios import SCENARIO_NAMES, get_scenario
+
+__all__ = ["eval_main", "leaderboard_main"]
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--episodes must be an integer >= 1, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"--episodes must be >= 1, got {v}")
+    return v
+
+
+def _print_summary(document: dict[str, Any], out: str) -> None:
+    rows = document["rows"]
+    print(f"{'rank':>4}  {'agent':<16} {'env':<18} {'score':>7}  95 % CI")
+    for i, r in enumerate(rows, 1):
+        score = "n/a" if r["score"] is None else f"{r['score']:.3f}"
+        ci = "" if r["score_ci"] is None else f"[{r['score_ci'][0]:.2f}, {r['score_ci'][1]:.2f}]"
+        print(f"{i:>4}  {r['agent']:<16} {r['env_id']:<18} {score:>7}  {ci}")
+    print(f"wrote {out}/LEADERBOARD.md, leaderboard.csv, leaderboard.json and plots")
+
+
+def leaderboard_main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``segway-leaderboard``."""
+    parser = argparse.ArgumentParser(
+        prog="segway-leaderboard",
+        description="Score every registered agent on every scenario against MRAC and write the leaderboard.",
+    )
+    parser.add_argument("--out", required=True, help="output folder (created); files are replaced atomically")
+    parser.add_argument(
+        "--agents",
+        nargs="+",
+        default=list(DEFAULT_AGENTS),
+        metavar="AGENT",
+        help=f"agents: registered names ({', '.join(agent_names())}), SB3 .zip files or module:attribute "
+        f"(default: {' '.join(DEFAULT_AGENTS)}; mrac is always added)",
+    )
+    parser.add_argument("--agent", action="append", default=[], metavar="AGENT", help="one more agent (repeatable)")
+    parser.add_argument(
+        "--scenarios", nargs="+", default=list(SCENARIO_NAMES), metavar="NAME", help="scenarios (default: all)"
+    )
+    parser.add_argument(
+        "--episodes", type=_positive_int, default=None, help="seeds per condition (default: each scenario's)"
+    )
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--no-frequency", action="store_true", help="skip the frequency analysis")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    try:
+        for s in args.scenarios:
+            get_scenario(s)
+        board = run_leaderboard(
+            [*args.agents, *args.agent],
+            args.scenarios,
+            episodes=args.episodes,
+            frequency=not args.no_frequency,
+            progress=not args.quiet,
+            argv=["segway-leaderboard", *(sys.argv[1:] if argv is None else argv)],
+            log=lambda m: print(m, file=sys.stderr),
+        )
+        write_board(board, args.out, plots=not args.no_plots)
+    except (ValueError, TypeError, FileNotFoundError, ImportError) as exc:
+        print(f"segway-leaderboard: error: {exc}", file=sys.stderr)
+        return 2
+    _print_summary(board.document, args.out)
+    print(f"wall time {board.wall_time:.1f} s")
+    return 0
+
+
+def eval_main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``segway-eval``."""
+    parser = argparse.ArgumentParser(
+        prog="segway-eval",
+        description="Evaluate one agent on one scenario (or all) against MRAC and write the results.",
+    )
+    parser.add_argument(
+        "--agent",
+        required=True,
+        help=f"a registered name ({', '.join(agent_names())}), an SB3 model file path/to/model.zip "
+        "(optionally algo:path.zip) or module:attribute naming an object with predict()",
+    )
+    parser.add_argument("--scenario", required=True, help=f"one of {', '.join(SCENARIO_NAMES)}, or 'all'")
+    parser.add_argument("--episodes", type=_positive_int, default=None, help="seeds per condition")
+    parser.add_argument("--out", required=True, help="output folder (created)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    try:
+        scenarios = list(SCENARIO_NAMES) if args.scenario == "all" else [get_scenario(args.scenario).name]
+        board = run_leaderboard(
+            [args.agent],
+            scenarios,
+            episodes=args.episodes,
+            progress=not args.quiet,
+            argv=["segway-eval", *(sys.argv[1:] if argv is None else argv)],
+            log=lambda m: print(m, file=sys.stderr),
+        )
+        write_board(board, args.out, plots=not args.no_plots, title=f"segway-eval: {args.agent} on {args.scenario}")
+    except (ValueError, TypeError, FileNotFoundError, ImportError) as exc:
+        print(f"segway-eval: error: {exc}", file=sys.stderr)
+        return 2
+    _print_summary(board.document, args.out)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(leaderboard_main())

@@ -1,0 +1,224 @@
+"""PNG plots of a leaderboard: scores, step envelopes across masses, mass-sweep curves, Bode overlays.
+
+Each figure is rendered to memory (Agg backend) and written with :func:`eval.atomic.write_bytes`.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+
+from eval.atomic import write_bytes
+from eval.runner import ScenarioRun
+from eval.scenarios import TRAINING_RANGE
+
+if TYPE_CHECKING:
+    from eval.leaderboard import Board
+
+__all__ = ["write_plots"]
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return write_bytes(path, buf.getvalue())
+
+
+def _mass_colours(masses: list[float]) -> list[Any]:
+    cmap = plt.get_cmap("viridis")
+    lo, hi = min(masses), max(masses)
+    return [cmap(0.0 if hi == lo else (m - lo) / (hi - lo)) for m in masses]
+
+
+def plot_scores(board: Board, path: Path) -> Path:
+    """Overall score bars with 95 % intervals, and per-scenario scores (log scale)."""
+    rows = [r for r in board.document["rows"]]
+    scen = [s.name for s in board.scenarios]
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(13, 0.9 + 0.55 * max(4, len(rows) * 1.6)), width_ratios=[1, 2.2])
+    names = [r["agent"] for r in rows]
+    y = np.arange(len(rows))
+    vals = [r["score"] if r["score"] is not None else np.nan for r in rows]
+    lo = [r["score"] - r["score_ci"][0] if r["score"] is not None else 0 for r in rows]
+    hi = [r["score_ci"][1] - r["score"] if r["score"] is not None else 0 for r in rows]
+    ax0.barh(y, vals, xerr=[lo, hi], color="tab:blue", alpha=0.8, capsize=4)
+    ax0.axvline(1.0, color="k", lw=0.8, ls="--")
+    ax0.set_yticks(y, names)
+    ax0.invert_yaxis()
+    ax0.set_xlabel("overall score J(MRAC)/J(agent), geometric mean")
+    ax0.set_title("Overall score (95 % bootstrap CI); MRAC = 1")
+    width = 0.8 / max(1, len(rows))
+    x = np.arange(len(scen))
+    for i, r in enumerate(rows):
+        v, el, eh = [], [], []
+        for s in scen:
+            e = r["scenarios"][s]
+            if e["score"] is None:
+                v.append(np.nan)
+                el.append(0.0)
+                eh.append(0.0)
+            else:
+                v.append(e["score"])
+                el.append(e["score"] - e["score_ci"][0])
+                eh.append(e["score_ci"][1] - e["score"])
+        ax1.bar(x + (i - (len(rows) - 1) / 2) * width, v, width, yerr=[el, eh], capsize=2, label=r["agent"])
+    ax1.axhline(1.0, color="k", lw=0.8, ls="--")
+    ax1.set_yscale("log")
+    ax1.set_xticks(x, scen, rotation=30, ha="right")
+    ax1.set_ylabel("score J(MRAC)/J(agent) (log)")
+    ax1.set_title("Score per scenario (95 % CI; missing bar = n/a)")
+    ax1.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _sweep_runs(board: Board) -> list[tuple[str, ScenarioRun]]:
+    return [(a.name, r) for a in board.agents if isinstance(r := a.runs.get("mass-sweep"), ScenarioRun)]
+
+
+def plot_step_envelopes(board: Board, path: Path) -> Path | None:
+    """Per agent: cart position and tilt of the 1 m step at every rider mass, with their envelope."""
+    runs = _sweep_runs(board)
+    if not runs:
+        return None
+    fig, axes = plt.subplots(2, len(runs), figsize=(4.2 * len(runs), 6.5), squeeze=False, sharex=True)
+    for j, (name, run) in enumerate(runs):
+        eps = [e for e in run.episodes if e.spec.condition.startswith("step")]
+        masses = [e.spec.rider_mass for e in eps]
+        colours = _mass_colours(masses)
+        for row, (idx, label) in enumerate(((0, "cart position x (m)"), (2, "tilt θ (rad)"))):
+            ax = axes[row, j]
+            t_common = eps[0].trajectory.time if eps else np.zeros(0)
+            stack = []
+            for e, c in zip(eps, colours, strict=True):
+                tr = e.trajectory
+                style = "-" if e.spec.in_training_range else "--"
+                ax.plot(
+                    tr.time,
+                    tr.state[:, idx],
+                    style,
+                    color=c,
+                    lw=1.0,
+                    label=f"{e.spec.rider_mass:g} kg"
+                    + ("" if e.spec.in_training_range else " (out)")
+                    + (" FELL" if tr.fell else ""),
+                )
+                if not tr.fell and tr.time.size == t_common.size:
+                    stack.append(tr.state[:, idx])
+            if stack:
+                s = np.stack(stack)
+                ax.fill_between(t_common, s.min(0), s.max(0), color="grey", alpha=0.25, lw=0, label="envelope")
+            if row == 0:
+                ax.axhline(1.0, color="k", lw=0.6, ls=":")
+                ax.set_title(f"{name}: 1 m step across rider masses")
+                ax.legend(fontsize=6, ncol=2)
+            else:
+                ax.set_xlabel("time (s)")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_mass_sweep(board: Board, path: Path) -> Path | None:
+    """Tracking cost J against rider mass for the step and the sine, training range shaded, falls marked."""
+    runs = _sweep_runs(board)
+    if not runs:
+        return None
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for ax, kind in zip(axes, ("step", "sine"), strict=True):
+        ax.axvspan(TRAINING_RANGE.low, TRAINING_RANGE.high, color="tab:green", alpha=0.1, label="training range")
+        for name, run in runs:
+            eps = [e for e in run.episodes if e.spec.condition.startswith(kind)]
+            masses = sorted({e.spec.rider_mass for e in eps})
+            mean_j = [np.mean([float(e.metrics["J"]) for e in eps if e.spec.rider_mass == m]) for m in masses]
+            (line,) = ax.plot(masses, mean_j, "o-", label=name)
+            fell = [m for m in masses if any(e.metrics["fell"] for e in eps if e.spec.rider_mass == m)]
+            if fell:
+                ax.plot(fell, [mean_j[masses.index(m)] for m in fell], "x", color=line.get_color(), ms=12, mew=2)
+        ax.set_yscale("log")
+        ax.set_xlabel("rider mass (kg)")
+        ax.set_ylabel("tracking cost J (log)")
+        ax.set_title(f"Mass sweep, {'1 m step' if kind == 'step' else '0.25 m 1 rad/s sine'} (x = fell)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_bode(board: Board, agent_index: int, path: Path) -> Path | None:
+    """Bode overlay of T_x and T_θ across rider masses for one agent, with the empirical sine response."""
+    a = board.agents[agent_index]
+    rep = a.frequency
+    if rep is None or not rep.points:
+        return None
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
+    masses = [p.rider_mass for p in rep.points]
+    colours = _mass_colours(masses)
+    for p, c in zip(rep.points, colours, strict=True):
+        style = "-" if p.in_training_range else "--"
+        label = f"{p.rider_mass:g} kg" + ("" if p.in_training_range else " (out)") + ("" if p.stable else " UNSTABLE")
+        lw = 1.2 if p.stable else 0.6
+        for col, (mag, ph) in enumerate(((p.magnitude_x, p.phase_x), (p.magnitude_theta, p.phase_theta))):
+            if mag is None or ph is None:
+                continue
+            axes[0, col].semilogx(rep.omega, 20 * np.log10(np.maximum(mag, 1e-12)), style, color=c, lw=lw, label=label)
+            axes[1, col].semilogx(rep.omega, ph, style, color=c, lw=lw)
+    sine = a.runs.get("sine")
+    if isinstance(sine, ScenarioRun):
+        om, ratio, lag, tg = [], [], [], []
+        for e in sine.episodes:
+            if math.isfinite(float(e.metrics["amplitude_ratio"])):
+                om.append(e.spec.reference.omega)  # type: ignore[attr-defined]
+                ratio.append(float(e.metrics["amplitude_ratio"]))
+                lag.append(float(e.metrics["phase_lag"]))
+                tg.append(float(e.metrics["tilt_gain"]))
+        if om:
+            # Draw each simulated phase on the branch (±360°) nearest the linear curve at the nominal mass.
+            nominal = min(rep.points, key=lambda p: abs(p.rider_mass - 100.0))
+            phase = -np.asarray(lag)
+            if nominal.phase_x is not None:
+                curve = np.interp(om, rep.omega, nominal.phase_x)
+                phase = phase + 360.0 * np.round((curve - phase) / 360.0)
+            axes[0, 0].semilogx(om, 20 * np.log10(ratio), "kD", ms=6, label="simulated sine (100 kg)")
+            axes[1, 0].semilogx(om, phase, "kD", ms=6)
+            axes[0, 1].semilogx(om, 20 * np.log10(tg), "kD", ms=6, label="simulated sine (100 kg)")
+    axes[0, 0].set_title(f"{a.name}: T(r → x) across masses ({rep.source})")
+    axes[0, 1].set_title(f"{a.name}: T(r → θ) across masses")
+    axes[0, 0].set_ylabel("|T_x| (dB)")
+    axes[0, 1].set_ylabel("|T_θ| (dB, rad/m)")
+    axes[1, 0].set_ylabel("phase (deg)")
+    axes[1, 1].set_ylabel("phase (deg)")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3, which="both")
+    for ax in axes[1]:
+        ax.set_xlabel("ω (rad/s)")
+    axes[0, 0].legend(fontsize=7, ncol=2)
+    axes[0, 1].legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _slug(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
+
+
+def write_plots(board: Board, out: Path) -> list[Path]:
+    """Write every plot of ``board`` into ``out``; return the paths written."""
+    paths: list[Path | None] = [
+        plot_scores(board, out / "scores.png"),
+        plot_step_envelopes(board, out / "step_envelopes.png"),
+        plot_mass_sweep(board, out / "mass_sweep.png"),
+    ]
+    for i, a in enumerate(board.agents):
+        paths.append(plot_bode(board, i, out / f"bode_{_slug(a.name)}.png"))
+    return [p for p in paths if p is not None]

@@ -1,0 +1,145 @@
+"""The documented layout of ``leaderboard.json`` (JSON Schema, draft 2020-12).
+
+``{"manifest": {...}, "rows": [{"agent", "env_id", "score", "score_ci", "scenarios_scored",
+"scenarios": {name: {...}}, "frequency": {...}}]}``. A scenario entry is either
+``{"status": "n/a", "reason": str, "score": null, "score_ci": null}`` or ``{"status": "ok",
+"version", "score", "score_ci", "episodes", "fall_rate", "J": {mean, std, worst, cvar, ci_low,
+ci_high, n}, <metric>: {mean, worst, n} for every other metric of :data:`eval.metrics.METRIC_NAMES`,
+"conditions": {condition: {...}}, "episodes_detail": [per-episode rows with their seed]}``.
+Numbers that do not exist (a metric undefined for a scenario, an unstable loop's norm) are ``null``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from eval.metrics import METRIC_NAMES
+
+__all__ = ["LEADERBOARD_SCHEMA"]
+
+_NUM = {"type": ["number", "null"]}
+_CI = {"type": ["array", "null"], "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
+_OTHER_METRICS = [m for m in METRIC_NAMES if m not in ("fell", "J")]
+
+_OK_SCENARIO: dict[str, Any] = {
+    "type": "object",
+    "required": [
+        "status",
+        "version",
+        "score",
+        "score_ci",
+        "episodes",
+        "fall_rate",
+        "J",
+        *_OTHER_METRICS,
+        "conditions",
+        "episodes_detail",
+    ],
+    "properties": {
+        "status": {"const": "ok"},
+        "version": {"type": "integer", "minimum": 1},
+        "score": {"type": ["number", "null"], "exclusiveMinimum": 0},
+        "score_ci": _CI,
+        "episodes": {"type": "integer", "minimum": 1},
+        "fall_rate": {"type": "number", "minimum": 0, "maximum": 1},
+        "J": {
+            "type": "object",
+            "required": ["mean", "std", "worst", "cvar", "ci_low", "ci_high", "n"],
+            "properties": {k: _NUM for k in ("mean", "std", "worst", "cvar", "ci_low", "ci_high", "n")},
+        },
+        **{
+            m: {"type": "object", "required": ["mean", "worst", "n"], "properties": {"mean": _NUM, "worst": _NUM}}
+            for m in _OTHER_METRICS
+        },
+        "conditions": {"type": "object", "additionalProperties": {"type": "object", "required": ["rider_mass", "J"]}},
+        "episodes_detail": {
+            "type": "array",
+            "minItems": 1,
+            "items": {
+                "type": "object",
+                "required": ["seed", "condition", "rider_mass", "in_training_range", *METRIC_NAMES],
+                "properties": {
+                    "seed": {"type": "integer", "minimum": 0},
+                    "fell": {"type": "boolean"},
+                    "J": {"type": "number", "exclusiveMinimum": 0},
+                },
+            },
+        },
+    },
+}
+_NA_SCENARIO: dict[str, Any] = {
+    "type": "object",
+    "required": ["status", "reason", "score", "score_ci"],
+    "properties": {"status": {"const": "n/a"}, "reason": {"type": "string"}, "score": {"type": "null"}},
+}
+
+#: JSON Schema of ``leaderboard.json``.
+LEADERBOARD_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "segway-gym leaderboard",
+    "type": "object",
+    "required": ["manifest", "rows"],
+    "additionalProperties": False,
+    "properties": {
+        "manifest": {
+            "type": "object",
+            "required": [
+                "generated_utc",
+                "reference_agent",
+                "envs",
+                "params",
+                "mass_grid_kg",
+                "training_range_kg",
+                "fall_cost_rate_per_s",
+                "bootstrap",
+                "scenarios",
+                "agents",
+                "packages",
+                "git",
+                "machine",
+                "limits",
+                "wall_time_s",
+            ],
+            "properties": {
+                "envs": {
+                    "type": "object",
+                    "additionalProperties": {"type": "object", "required": ["version", "dt_s", "cost_weights"]},
+                },
+                "scenarios": {
+                    "type": "array",
+                    "items": {"type": "object", "required": ["name", "version", "episodes"]},
+                },
+                "mass_grid_kg": {"type": "array", "items": {"type": "number", "exclusiveMinimum": 0}},
+                "limits": {"type": "array", "items": {"type": "string"}, "minItems": 1},
+            },
+        },
+        "rows": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["agent", "env_id", "score", "score_ci", "scenarios_scored", "scenarios", "frequency"],
+                "properties": {
+                    "agent": {"type": "string"},
+                    "env_id": {"enum": ["Segway-v0", "SegwayMeasured-v0"]},
+                    "score": {"type": ["number", "null"], "exclusiveMinimum": 0},
+                    "score_ci": _CI,
+                    "scenarios_scored": {"type": "integer", "minimum": 0},
+                    "scenarios": {"type": "object", "additionalProperties": {"oneOf": [_OK_SCENARIO, _NA_SCENARIO]}},
+                    "frequency": {
+                        "type": "object",
+                        "required": ["source"],
+                        "properties": {
+                            "masses": {
+                                "type": "array",
+                                "items": {
+                                    "type": "object",
+                                    "required": ["rider_mass", "in_training_range", "stable", "hinf_x", "hinf_theta"],
+                                },
+                            }
+                        },
+                    },
+                },
+            },
+        },
+    },
+}
