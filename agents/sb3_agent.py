@@ -1,0 +1,157 @@
+"""An :class:`baselines.Agent` backed by a stable-baselines3 model (PPO, SAC, TD3, RecurrentPPO).
+
+A run directory written by ``segway-train`` (and every zoo entry) holds
+
+- ``model.zip``: the SB3 model;
+- ``vecnormalize.pkl``: the observation-normalisation statistics, if the run used ``VecNormalize``;
+- ``run.json``: at least ``{"algo": ..., "env_id": ...}``.
+
+The agent normalises observations with the saved statistics frozen (``training=False``, the
+evaluation bug CleanRL-style scripts make and a shared evaluator exists to prevent), predicts
+deterministically by default, and carries a recurrent policy's LSTM state in ``state``.
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["ALGORITHMS", "AgentLoadError", "SB3Agent"]
+
+#: Algorithm names accepted in ``run.json`` and by ``segway-train --algo``.
+ALGORITHMS = ("ppo", "sac", "td3", "recurrent_ppo")
+
+
+class AgentLoadError(ValueError):
+    """A model file or run directory is missing, corrupt, or inconsistent."""
+
+
+def algorithm_class(algo: str) -> Any:
+    """The SB3 / sb3-contrib class for ``algo`` (imported lazily: needs the ``train`` extra)."""
+    try:
+        if algo == "recurrent_ppo":
+            from sb3_contrib import RecurrentPPO
+
+            return RecurrentPPO
+        import stable_baselines3 as sb3
+    except ImportError as exc:  # pragma: no cover - depends on the installation
+        raise ImportError('learned agents need the train extra: pip install "segway-gym[train]"') from exc
+    classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}
+    if algo not in classes:
+        raise ValueError(f"algo must be one of {ALGORITHMS}, got {algo!r}")
+    return classes[algo]
+
+
+def _read_run(directory: Path) -> dict[str, Any]:
+    path = directory / "run.json"
+    if not path.is_file():
+        raise AgentLoadError(f"{path} is missing: a run directory needs run.json with 'algo' and 'env_id'")
+    try:
+        run = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise AgentLoadError(f"{path} is not valid JSON ({exc}); re-create it or re-run segway-train") from exc
+    for key in ("algo", "env_id"):
+        if key not in run:
+            raise AgentLoadError(f"{path} lacks the key {key!r}")
+    if run["algo"] not in ALGORITHMS:
+        raise AgentLoadError(f"{path}: algo must be one of {ALGORITHMS}, got {run['algo']!r}")
+    return dict(run)
+
+
+class SB3Agent:
+    """A trained SB3 model as an agent; build it with :meth:`load`.
+
+    Parameters
+    ----------
+    model : stable_baselines3 BaseAlgorithm
+        The loaded model.
+    env_id : str
+        The env the model was trained on (``"Segway-v0"`` or ``"SegwayMeasured-v0"``).
+    obs_normalizer : VecNormalize or None
+        Frozen normalisation statistics, or ``None`` for raw observations.
+    name : str
+        Name on the leaderboard.
+    """
+
+    def __init__(self, model: Any, env_id: str, obs_normalizer: Any | None = None, name: str = "sb3") -> None:
+        self.model = model
+        self.env_id = env_id
+        self.obs_normalizer = obs_normalizer
+        self.name = name
+        self.recurrent = type(model).__name__ == "RecurrentPPO"
+
+    @classmethod
+    def load(cls, directory: str | Path, name: str | None = None) -> SB3Agent:
+        """Load the agent of a run directory (see the module docstring); clear errors when files are bad."""
+        directory = Path(directory)
+        if not directory.is_dir():
+            raise AgentLoadError(f"{directory} is not a directory; pass a segway-train --out folder or a zoo entry")
+        run = _read_run(directory)
+        model_path = directory / "model.zip"
+        if not model_path.is_file():
+            raise AgentLoadError(f"{model_path} is missing; the run saved no final model (see its checkpoints/)")
+        algo_cls = algorithm_class(run["algo"])
+        try:
+            model = algo_cls.load(model_path, device="cpu")
+        except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as exc:
+            raise AgentLoadError(
+                f"{model_path} is not a loadable {run['algo']} model ({type(exc).__name__}: {exc})"
+            ) from exc
+        normalizer = None
+        vn_path = directory / "vecnormalize.pkl"
+        if vn_path.is_file():
+            try:
+                with vn_path.open("rb") as f:
+                    normalizer = pickle.load(f)
+            except (pickle.UnpicklingError, EOFError, AttributeError, ValueError) as exc:
+                raise AgentLoadError(f"{vn_path} is corrupt ({type(exc).__name__}: {exc})") from exc
+            normalizer.training = False
+            normalizer.norm_reward = False
+        elif run.get("normalize", False):
+            raise AgentLoadError(f"{vn_path} is missing but run.json says the model was trained with VecNormalize")
+        expected = model.observation_space.shape
+        import gymnasium as gym
+
+        import segway_env  # noqa: F401 - registers the ids
+
+        env_shape = gym.spec(run["env_id"]).kwargs.get("observe", "state")
+        dim = 6 if env_shape == "state" else 4
+        if expected != (dim,):
+            raise AgentLoadError(
+                f"{model_path} expects observations of shape {expected}, but {run['env_id']} gives ({dim},)"
+            )
+        return cls(model, run["env_id"], normalizer, name or directory.name)
+
+    def predict(
+        self,
+        observation: NDArray[Any],
+        state: Any = None,
+        episode_start: NDArray[Any] | None = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """Normalised action in [-1, 1], ``(n, 1)`` for ``(n, obs_dim)`` (``(1,)`` for one observation).
+
+        Deterministic by default: the benchmark scores the policy's mean action. The recurrent
+        policy's LSTM state travels in ``state`` and is reset where ``episode_start`` is true.
+        """
+        obs = np.asarray(observation, dtype=np.float32)
+        single = obs.ndim == 1
+        batch = obs[None] if single else obs
+        if self.obs_normalizer is not None:
+            batch = self.obs_normalizer.normalize_obs(batch).astype(np.float32)
+        if self.recurrent:
+            starts = np.ones(len(batch), dtype=bool) if state is None else episode_start
+            if starts is None:
+                starts = np.zeros(len(batch), dtype=bool)
+            action, state = self.model.predict(batch, state=state, episode_start=starts, deterministic=deterministic)
+        else:
+            action, _ = self.model.predict(batch, deterministic=deterministic)
+            state = None
+        action = np.clip(np.asarray(action, dtype=np.float32).reshape(len(batch), 1), -1.0, 1.0)
+        return (action[0] if single else action), state

@@ -1,0 +1,34 @@
+"""The zoo: trained agents shipped in this folder, one sub-folder per agent.
+
+Each entry ``agents/zoo/<name>/`` holds ``model.zip``, ``vecnormalize.pkl`` (if trained with
+normalisation), ``run.json`` (algo, env id, seed, steps, wall time, commit, packages),
+``config.yaml``, ``training_curve.png`` and ``evaluation.json``. ``make zoo`` re-trains every entry
+with the recipe in ``agents/zoo/RECIPE.md``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from agents.sb3_agent import AgentLoadError, SB3Agent
+
+__all__ = ["ZOO_DIR", "load_zoo_agent", "zoo_names"]
+
+ZOO_DIR = Path(__file__).resolve().parent
+
+
+def zoo_names() -> list[str]:
+    """Names of the shipped entries (folders with a ``run.json``), sorted."""
+    return sorted(p.name for p in ZOO_DIR.iterdir() if (p / "run.json").is_file())
+
+
+def load_zoo_agent(name: str) -> SB3Agent:
+    """Load the zoo entry ``name`` as an agent."""
+    names = zoo_names()
+    if name not in names:
+        import difflib
+
+        close = difflib.get_close_matches(name, names, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise AgentLoadError(f"no zoo agent {name!r}; shipped: {names}{hint}")
+    return SB3Agent.load(ZOO_DIR / name, name=name)

@@ -1,0 +1,68 @@
+"""The training curve of a run: episode returns from the Monitor files and the evaluator's scores."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["monitor_returns", "plot_training_curve"]
+
+
+def monitor_returns(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(cumulative env steps, episode return) over all ``monitor/*.monitor.csv`` files, in time order."""
+    rows: list[tuple[float, float, int]] = []
+    for path in sorted((run_dir / "monitor").glob("*.monitor.csv")):
+        with path.open() as fh:
+            next(fh, None)  # the JSON header line of SB3's Monitor
+            for row in csv.DictReader(fh):
+                rows.append((float(row["t"]), float(row["r"]), int(row["l"])))
+    rows.sort()
+    if not rows:
+        return np.zeros(0), np.zeros(0)
+    lengths = np.array([r[2] for r in rows])
+    return np.cumsum(lengths).astype(float), np.array([r[1] for r in rows])
+
+
+def plot_training_curve(run_dir: Path) -> Path:
+    """Write ``training_curve.png``: returns (raw and 50-episode mean) and, if logged, evaluator scores."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from eval.atomic import atomic_path
+
+    steps, returns = monitor_returns(run_dir)
+    evals_path = run_dir / "evaluations.json"
+    evals = json.loads(evals_path.read_text()) if evals_path.exists() else []
+    fig, axes = plt.subplots(1, 2 if evals else 1, figsize=(11 if evals else 6, 4), squeeze=False)
+    ax = axes[0, 0]
+    if len(returns):
+        ax.plot(steps, returns, ".", ms=2, alpha=0.3, color="tab:blue", label="episode return")
+        k = min(50, len(returns))
+        smooth = np.convolve(returns, np.ones(k) / k, mode="valid")
+        ax.plot(steps[k - 1 :], smooth, color="tab:blue", label=f"{k}-episode mean")
+        ax.set_ylim(max(returns.min(), -250), min(0.0, returns.max()) + 5)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("return (reward = −dt·cost, −100 per fall)")
+    ax.set_title(f"training returns: {run_dir.name}")
+    ax.legend(loc="lower right")
+    ax.grid(alpha=0.3)
+    if evals:
+        ax = axes[0, 1]
+        ax.plot([e["timesteps"] for e in evals], [e["score"] for e in evals], "o-", color="tab:green")
+        ax.axhline(1.0, color="grey", ls="--", label="MRAC = 1")
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel("evaluator score J(MRAC)/J(agent)")
+        ax.set_title("shared-evaluator score during training")
+        ax.legend()
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    target = run_dir / "training_curve.png"
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return target
