@@ -207,17 +207,18 @@ def fixed_push_table(pushes: Sequence[Push], times: FloatArray) -> FloatArray:
     return np.fromiter((schedule.force(float(t)) for t in times), dtype=np.float64, count=len(times))
 
 
-#: Steps of the reference table filled at reset; the table then doubles as the episode goes on.
+#: Steps of the reference table filled at reset; the second fill covers the rest of the grid.
 FIRST_FILL = 64
 
 
 def next_fill(filled: int, needed: int, capacity: int) -> int:
     """How far to fill a lazily evaluated per-episode table so that index ``needed`` is covered.
 
-    Doubling from :data:`FIRST_FILL` keeps short episodes (a fall after a few dozen steps) cheap
-    and long ones at a handful of evaluations.
+    The first fill covers :data:`FIRST_FILL` steps, which keeps short episodes (a fall after a
+    few dozen steps) cheap; the second covers the rest of the grid, so a long episode costs two
+    evaluations of its reference.
     """
-    return min(capacity, max(FIRST_FILL, 2 * filled, needed + 1))
+    return min(capacity, max(needed + 1, FIRST_FILL if filled == 0 else capacity))
 
 
 _TIME_GRIDS: dict[tuple[float, int], FloatArray] = {}

@@ -274,12 +274,32 @@ pushes, mass_step, horizon
                     f"options['reset_mask'] must be a numpy bool array of shape ({n},), got {mask!r}; "
                     "e.g. np.array([True, False, ...])"
                 )
-            if not self._started and not mask.all():
-                raise ValueError("the first reset must reset every row; call reset() without reset_mask first")
             rows = np.flatnonzero(mask)
             if len(rows) == 0:
                 raise ValueError("options['reset_mask'] must select at least one row")
-        z = self._reset_rows(rows, [seeds[i] for i in rows], [options] * len(rows))
+        return self.reset_rows(rows, [seeds[i] for i in rows], [options] * len(rows))
+
+    def reset_rows(
+        self,
+        rows: NDArray[np.int64],
+        seeds: Sequence[int | None],
+        options: Sequence[Mapping[str, Any] | None],
+    ) -> tuple[ObsArray, dict[str, Any]]:
+        """Reset ``rows`` with one seed and one options mapping per row (what SB3's ``VecEnv`` needs).
+
+        Returns the observations of every row and the ``info`` of the reset rows (masks elsewhere False).
+        """
+        rows = np.asarray(rows, dtype=np.int64)
+        if rows.ndim != 1 or len(rows) == 0 or rows.min() < 0 or rows.max() >= self.num_envs:
+            raise ValueError(f"rows must be a non-empty 1-D array of row indices in [0, {self.num_envs}), got {rows!r}")
+        if len(seeds) != len(rows) or len(options) != len(rows):
+            raise ValueError(
+                f"reset_rows needs one seed and one options entry per row, got {len(rows)} rows, "
+                f"{len(seeds)} seeds and {len(options)} options"
+            )
+        if not self._started and len(np.unique(rows)) != self.num_envs:
+            raise ValueError("the first reset must reset every row; call reset() without reset_mask first")
+        z = self._reset_rows(rows, seeds, options)
         self._started = True
         self._autoreset[rows] = False
         obs = self._observe(rows, z)
