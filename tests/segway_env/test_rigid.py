@@ -385,3 +385,17 @@ def test_missing_pymunk_gives_the_install_command(monkeypatch: pytest.MonkeyPatc
     monkeypatch.setitem(sys.modules, "pymunk", None)
     with pytest.raises(ImportError, match=r'pip install "segway-gym\[pymunk\]"'):
         gym.make("SegwayRigid-v0")
+
+
+def test_frame_strip_command_writes_the_frames(tmp_path: Any, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("pygame")
+    import matplotlib.image
+
+    from segway_env.wheeled import main
+
+    out = tmp_path / "strip.png"
+    main(["--out", str(out), "--frames", "2", "--every", "0.2", "--terrain", "bumps"])
+    assert "2 frames at t = 0.0, 0.2 s" in capsys.readouterr().out
+    image = matplotlib.image.imread(out)
+    assert image.ndim == 3 and image.shape[1] > image.shape[0] > 100
+    assert not list(tmp_path.glob("tmp*"))  # written atomically, no temporary left behind
