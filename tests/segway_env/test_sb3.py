@@ -37,7 +37,11 @@ def test_adapter_matches_dummy_vec_env_exactly(env_id: str) -> None:
         actions = rng.uniform(-1.0, 1.0, size=(n, 1)).astype(np.float32)
         obs_a, rew_a, done_a, info_a = adapter.step(actions)
         obs_d, rew_d, done_d, info_d = dummy.step(actions)
-        assert np.array_equal(np.asarray(obs_a), np.asarray(obs_d)) and np.array_equal(rew_a, rew_d) and np.array_equal(done_a, done_d)
+        assert (
+            np.array_equal(np.asarray(obs_a), np.asarray(obs_d))
+            and np.array_equal(rew_a, rew_d)
+            and np.array_equal(done_a, done_d)
+        )
         assert rew_a.dtype == rew_d.dtype
         for i in np.flatnonzero(done_a):
             assert np.array_equal(np.asarray(info_a[i]["terminal_observation"]), info_d[i]["terminal_observation"])
