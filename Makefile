@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint run clean
+.PHONY: install test lint run clean bench
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ test: lint
 
 run: $(STAMP)
 	$(VENV)/bin/segway-demo
+
+# Speed benchmarks side by side with Gymnasium's envs (2-3 min); writes BENCHMARKS.md.
+bench: $(STAMP)
+	$(PY) -m benchmarks
 
 clean:
 	rm -rf $(VENV) build *.egg-info

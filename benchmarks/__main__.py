@@ -1,0 +1,81 @@
+"""``python -m benchmarks``: run every measurement, print the report and write ``BENCHMARKS.md``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Sequence
+
+from benchmarks.report import Results, render, write_atomic
+from benchmarks.suite import (
+    machine_info,
+    measure_leaderboard,
+    measure_physics,
+    measure_ppo,
+    measure_single,
+    measure_vector,
+)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; ``--quick`` shrinks every measurement to a smoke run (seconds, numbers not meaningful)."""
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    parser.add_argument("--output", default="BENCHMARKS.md", help="Markdown report to write (default BENCHMARKS.md)")
+    parser.add_argument("--quick", action="store_true", help="tiny sizes: checks that everything runs")
+    parser.add_argument(
+        "--no-leaderboard", action="store_true", help="skip the segway-leaderboard wall-time measurement"
+    )
+    parser.add_argument(
+        "--leaderboard-timeout", type=float, default=150.0, help="stop segway-leaderboard after this many s"
+    )
+    args = parser.parse_args(argv)
+    start = time.perf_counter()
+    machine = machine_info()
+    machine["load_start"] = _load()
+
+    def log(message: str) -> None:
+        print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)
+
+    if args.quick:
+        log("single env (quick)")
+        single = measure_single(steps=200, rounds=1)
+        log("vector env (quick)")
+        vector = measure_vector(sizes=(1, 8), env_steps=400, sync_env_steps=200, rounds=1)
+        physics = measure_physics(sizes=(8,), repeats=50)
+        log("PPO (quick)")
+        ppo = measure_ppo(num_envs=2, timesteps=512)
+    else:
+        log("single env")
+        single = measure_single()
+        log("physics")
+        physics = measure_physics()
+        log("vector env")
+        vector = measure_vector()
+        log("PPO")
+        ppo = measure_ppo()
+    if args.no_leaderboard:
+        from benchmarks.suite import LeaderboardResult
+
+        board = LeaderboardResult(None, "skipped (--no-leaderboard)")
+    else:
+        log("segway-leaderboard")
+        board = measure_leaderboard(timeout_s=args.leaderboard_timeout)
+    machine["load_end"] = _load()
+    command = "python -m benchmarks" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip()
+    text = render(Results(machine, single, vector, physics, ppo, board, command.strip(), time.perf_counter() - start))
+    print(text)
+    write_atomic(args.output, text + "\n")
+    log(f"wrote {args.output}")
+    return 0
+
+
+def _load() -> str:
+    if not hasattr(os, "getloadavg"):
+        return "n/a"
+    return "/".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,384 @@
+"""The measurements: single-env step time, vector-env throughput, PPO throughput, leaderboard wall time.
+
+Every function returns plain numbers; :mod:`benchmarks.report` turns them into the table.
+Actions are drawn from seeded generators before the clock starts; each figure is the median of
+several interleaved rounds (round ``r`` measures every contender once before round ``r + 1``
+starts), which cancels most of the drift of a shared machine.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+import segway_env  # noqa: F401 - registers the ids
+from segway_env.dynamics import linearize
+
+__all__ = [
+    "LeaderboardResult",
+    "PPOResult",
+    "PhysicsResult",
+    "SingleResult",
+    "VectorResult",
+    "lqr_gain",
+    "machine_info",
+    "measure_leaderboard",
+    "measure_physics",
+    "measure_ppo",
+    "measure_single",
+    "measure_vector",
+]
+
+SINGLE_IDS = ("CartPole-v1", "Pendulum-v1", "Segway-v0", "SegwayMeasured-v0")
+
+
+def _check_positive_int(name: str, value: int) -> int:
+    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return value
+
+
+def _median_of_rounds(rounds: int, contenders: Mapping[str, Callable[[], float]]) -> dict[str, float]:
+    """Run each contender once per round, interleaved; return the median of each one's results."""
+    samples: dict[str, list[float]] = {name: [] for name in contenders}
+    for _ in range(rounds):
+        for name, run in contenders.items():
+            samples[name].append(run())
+    return {name: statistics.median(values) for name, values in samples.items()}
+
+
+def lqr_gain() -> NDArray[np.float64]:
+    """LQR gain on the normalised action for the env's own cost weights (nominal 100 kg rider).
+
+    ``a = −K [x − r, ẋ − ṙ, θ, θ̇]``: a stabilising policy, so that episodes last their full
+    1000 steps and a benchmark measures stepping rather than resets.
+    """
+    import control
+
+    from segway_env import CostWeights
+
+    weights = CostWeights()
+    a_mat, b_mat = linearize()
+    max_force = 500.0
+    gain, _, _ = control.lqr(a_mat, b_mat, weights.state_matrix, weights.input_matrix(max_force))
+    # K acts on the force in N; the action is F / max_force
+    result: NDArray[np.float64] = np.asarray(gain, dtype=np.float64)[0] / max_force
+    return result
+
+
+# ---------------------------------------------------------------------- single env
+@dataclass(frozen=True)
+class SingleResult:
+    """Median time of one ``env.step`` through ``gym.make`` (wrappers included), µs, per env id."""
+
+    step_us: dict[str, float]
+    steps: int
+    rounds: int
+
+
+def _single_runner(env_id: str, steps: int, seed: int) -> Callable[[], float]:
+    env = gym.make(env_id)
+    env.action_space.seed(seed)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    env.reset(seed=seed)
+    step, reset = env.step, env.reset
+
+    def run() -> float:
+        start = time.perf_counter()
+        for action in actions:
+            _, _, terminated, truncated, _ = step(action)
+            if terminated or truncated:
+                reset()
+        return (time.perf_counter() - start) / steps * 1e6
+
+    run()  # warm-up: first calls pay the passive checker and caches
+    return run
+
+
+def measure_single(steps: int = 4000, rounds: int = 5, seed: int = 0) -> SingleResult:
+    """µs per step of ``CartPole-v1``, ``Pendulum-v1``, ``Segway-v0`` and ``SegwayMeasured-v0``.
+
+    Random actions from the seeded action space; an episode that ends is reset inside the loop,
+    so resets are part of the figure (a few % for every env here).
+    """
+    _check_positive_int("steps", steps)
+    _check_positive_int("rounds", rounds)
+    runners = {env_id: _single_runner(env_id, steps, seed) for env_id in SINGLE_IDS}
+    return SingleResult(_median_of_rounds(rounds, runners), steps, rounds)
+
+
+# ---------------------------------------------------------------------- vector env
+@dataclass(frozen=True)
+class VectorResult:
+    """Env-steps per second of each vector env at each batch size (``None``: not measured)."""
+
+    sizes: tuple[int, ...]
+    sps: dict[str, dict[int, float | None]] = field(default_factory=dict)
+    rounds: int = 3
+
+
+def _steps_for(num_envs: int, env_steps: int) -> int:
+    return int(min(3000, max(10, env_steps // num_envs)))
+
+
+def _cartpole_vector_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
+    from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
+
+    envs = CartPoleVectorEnv(num_envs=num_envs)
+    envs.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    actions = [rng.integers(0, 2, size=num_envs) for _ in range(16)]
+
+    def run() -> float:
+        start = time.perf_counter()
+        for t in range(steps):
+            envs.step(actions[t % 16])
+        return num_envs * steps / (time.perf_counter() - start)
+
+    run()
+    return run
+
+
+def _segway_vector_runner(num_envs: int, steps: int, seed: int, policy: str) -> Callable[[], float]:
+    envs = gym.make_vec("Segway-v0", num_envs=num_envs)
+    obs, _ = envs.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    actions = [rng.uniform(-1.0, 1.0, size=(num_envs, 1)).astype(np.float32) for _ in range(16)]
+    gain = lqr_gain().astype(np.float32)
+    state = {"obs": obs}
+
+    def run() -> float:
+        step = envs.step
+        start = time.perf_counter()
+        if policy == "random":
+            for t in range(steps):
+                step(actions[t % 16])
+        else:
+            obs = state["obs"]
+            for _ in range(steps):
+                err = obs[:, :4].copy()
+                err[:, :2] -= obs[:, 4:6]
+                obs = step(np.clip(-(err @ gain), -1.0, 1.0)[:, None])[0]
+            state["obs"] = obs
+        return num_envs * steps / (time.perf_counter() - start)
+
+    run()
+    return run
+
+
+def _sync_vector_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
+    envs = gym.make_vec("Segway-v0", num_envs=num_envs, vectorization_mode="sync")
+    envs.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    actions = [rng.uniform(-1.0, 1.0, size=(num_envs, 1)).astype(np.float32) for _ in range(16)]
+
+    def run() -> float:
+        start = time.perf_counter()
+        for t in range(steps):
+            envs.step(actions[t % 16])
+        return num_envs * steps / (time.perf_counter() - start)
+
+    run()
+    return run
+
+
+def measure_vector(
+    sizes: Sequence[int] = (1, 64, 1024, 4096),
+    env_steps: int = 200_000,
+    sync_env_steps: int = 20_000,
+    rounds: int = 3,
+    seed: int = 0,
+) -> VectorResult:
+    """Env-steps/s of ``CartPoleVectorEnv``, ``SegwayVectorEnv`` (random and LQR actions), ``SyncVectorEnv``.
+
+    ``env_steps`` (``sync_env_steps`` for the much slower ``SyncVectorEnv``) env-steps per round
+    and contender, at least 10 batch steps. Random actions make a Segway rider fall within about
+    0.3 s, so that row is dominated by resets (drawn per row from its own generator); the LQR
+    row keeps every rider up for the whole 10 s episode.
+    """
+    for name, value in (("env_steps", env_steps), ("sync_env_steps", sync_env_steps), ("rounds", rounds)):
+        _check_positive_int(name, value)
+    sizes = tuple(_check_positive_int("sizes[i]", n) for n in sizes)
+    names = ("CartPoleVectorEnv", "SegwayVectorEnv (random)", "SegwayVectorEnv (LQR)", "SyncVectorEnv Segway-v0")
+    sps: dict[str, dict[int, float | None]] = {name: {} for name in names}
+    for n in sizes:
+        steps = _steps_for(n, env_steps)
+        contenders = {
+            names[0]: _cartpole_vector_runner(n, steps, seed),
+            names[1]: _segway_vector_runner(n, steps, seed, "random"),
+            names[2]: _segway_vector_runner(n, steps, seed, "lqr"),
+            names[3]: _sync_vector_runner(n, _steps_for(n, sync_env_steps), seed),
+        }
+        for name, rate in _median_of_rounds(rounds, contenders).items():
+            sps[name][n] = rate
+    return VectorResult(sizes, sps, rounds)
+
+
+# ---------------------------------------------------------------------- where the time goes
+@dataclass(frozen=True)
+class PhysicsResult:
+    """Time of the physics alone: one ``segway_rhs`` and one ``rk4_step``, single state and batch, µs."""
+
+    rhs_single_us: float
+    rk4_single_us: float
+    rk4_batch_us: dict[int, float]
+
+
+def measure_physics(sizes: Sequence[int] = (4096,), repeats: int = 2000, seed: int = 0) -> PhysicsResult:
+    """Time :func:`segway_rhs` and :func:`rk4_step` on one state and on batches (per-row masses)."""
+    from segway_env import SegwayParams
+    from segway_env.dynamics import rk4_step, segway_rhs
+
+    _check_positive_int("repeats", repeats)
+    params = SegwayParams()
+    x = np.array([0.1, 0.0, 0.05, 0.0])
+
+    def per_call(fn: Callable[[], object], n: int) -> float:
+        fn()
+        start = time.perf_counter()
+        for _ in range(n):
+            fn()
+        return (time.perf_counter() - start) / n * 1e6
+
+    rhs = per_call(lambda: segway_rhs(0.0, x, (10.0, 0.0), params), repeats)
+    rk4 = per_call(lambda: rk4_step(x, (10.0, 0.0), 0.01, params), repeats)
+    rng = np.random.default_rng(seed)
+    batch: dict[int, float] = {}
+    for n in sizes:
+        xs = rng.uniform(-0.05, 0.05, size=(n, 4))
+        us = np.zeros((n, 2))
+        masses = {"m": rng.uniform(60.0, 140.0, size=n)}
+        batch[n] = per_call(functools.partial(rk4_step, xs, us, 0.01, masses), max(10, repeats // 20))
+    return PhysicsResult(rhs, rk4, batch)
+
+
+# ---------------------------------------------------------------------- PPO throughput
+@dataclass(frozen=True)
+class PPOResult:
+    """PPO training steps per second (collection and updates) on each VecEnv."""
+
+    sps: dict[str, float]
+    num_envs: int
+    timesteps: int
+
+
+def measure_ppo(num_envs: int = 8, timesteps: int = 4096, seed: int = 0) -> PPOResult | None:
+    """PPO ``learn(timesteps)`` on ``DummyVecEnv`` of ``gym.make("Segway-v0")`` vs :class:`SegwaySB3VecEnv`.
+
+    One torch thread, ``n_steps = 256`` per env, one epoch per update; both runs are identical
+    except for the VecEnv. Returns None when stable-baselines3 is not installed.
+    """
+    _check_positive_int("num_envs", num_envs)
+    _check_positive_int("timesteps", timesteps)
+    try:
+        import torch
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+
+        from segway_env.sb3 import SegwaySB3VecEnv
+    except ImportError:
+        return None
+    torch.set_num_threads(1)
+
+    def make(kind: str) -> VecEnv:
+        if kind == "DummyVecEnv":
+            return DummyVecEnv([lambda: gym.make("Segway-v0") for _ in range(num_envs)])
+        return SegwaySB3VecEnv("Segway-v0", num_envs=num_envs)
+
+    def run(kind: str) -> float:
+        model = PPO(
+            "MlpPolicy", make(kind), n_steps=256, batch_size=256, n_epochs=1, seed=seed, device="cpu", verbose=0
+        )
+        start = time.perf_counter()
+        model.learn(timesteps)
+        return timesteps / (time.perf_counter() - start)
+
+    contenders = {kind: functools.partial(run, kind) for kind in ("DummyVecEnv", "SegwaySB3VecEnv")}
+    return PPOResult(_median_of_rounds(2, contenders), num_envs, timesteps)
+
+
+# ---------------------------------------------------------------------- leaderboard
+@dataclass(frozen=True)
+class LeaderboardResult:
+    """Wall time of ``segway-leaderboard`` (s), or why it was not measured."""
+
+    wall_s: float | None
+    note: str
+    command: tuple[str, ...] = ()
+
+
+def measure_leaderboard(timeout_s: float = 150.0, extra_args: Sequence[str] = ()) -> LeaderboardResult:
+    """Run the full ``segway-leaderboard`` into a temporary folder and time it.
+
+    Looked up on ``PATH`` at run time; if it does not exist, or fails, or takes longer than
+    ``timeout_s`` seconds, the result says so instead of a number.
+    """
+    exe = shutil.which("segway-leaderboard")
+    if exe is None:
+        return LeaderboardResult(None, "n/a: segway-leaderboard is not installed")
+    with tempfile.TemporaryDirectory(prefix="segway-bench-") as out:
+        command = (exe, "--out", out, "--quiet", *extra_args)
+        start = time.perf_counter()
+        try:
+            proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s, check=False)
+        except subprocess.TimeoutExpired:
+            return LeaderboardResult(None, f"not finished within {timeout_s:.0f} s (stopped)", command)
+        wall = time.perf_counter() - start
+    shown = ("segway-leaderboard", "--out", "<tmp>", "--quiet", *extra_args)
+    if proc.returncode != 0:
+        tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
+        return LeaderboardResult(None, f"failed (exit {proc.returncode}): {tail[0][:120]}", shown)
+    reported = re.search(r"wall time ([0-9.]+) s", proc.stdout)
+    note = f"its own timer: {reported.group(1)} s" if reported else "process wall time"
+    return LeaderboardResult(wall, note, shown)
+
+
+def machine_info() -> dict[str, Any]:
+    """CPU, cores, load, Python and library versions, commit: what a reader needs to weigh the numbers."""
+    import platform
+
+    cpu = platform.processor() or "unknown"
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    versions: dict[str, str] = {}
+    for module in ("numpy", "gymnasium", "stable_baselines3", "torch", "control"):
+        try:
+            versions[module] = __import__(module).__version__
+        except ImportError:
+            versions[module] = "not installed"
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False, timeout=10
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "load": os.getloadavg() if hasattr(os, "getloadavg") else None,
+        "platform": platform.platform(),
+        "python": sys.version.split()[0],
+        "versions": versions,
+        "commit": commit or "unknown",
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    }

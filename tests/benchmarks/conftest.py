@@ -1,0 +1,10 @@
+"""``benchmarks/`` is a top-level folder of the repository, not an installed package: import it from there."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+_ROOT = str(Path(__file__).resolve().parents[2])
+if _ROOT not in sys.path:
+    sys.path.insert(0, _ROOT)

@@ -1,0 +1,73 @@
+"""The benchmark suite runs, reports every contender and ratio, and writes its report atomically."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.__main__ import main
+from benchmarks.report import write_atomic
+from benchmarks.suite import (
+    SINGLE_IDS,
+    lqr_gain,
+    measure_leaderboard,
+    measure_single,
+    measure_vector,
+)
+
+
+def test_single_and_vector_measurements_cover_every_contender() -> None:
+    single = measure_single(steps=30, rounds=1)
+    assert set(single.step_us) == set(SINGLE_IDS) and all(v > 0 for v in single.step_us.values())
+    vector = measure_vector(sizes=(1, 3), env_steps=30, sync_env_steps=30, rounds=1)
+    assert vector.sizes == (1, 3)
+    for rates in vector.sps.values():
+        assert set(rates) == {1, 3} and all(r is not None and r > 0 for r in rates.values())
+
+
+def test_lqr_gain_keeps_the_nominal_rider_up() -> None:
+    """The benchmark's 'LQR actions' really balance: a 10 s episode without a fall."""
+    import gymnasium as gym
+
+    env = gym.make("Segway-v0", rider_mass_range=None, reference="step")
+    obs, _ = env.reset(seed=0)
+    k = lqr_gain()
+    for _ in range(1000):
+        err = obs[:4].astype(np.float64) - [obs[4], obs[5], 0.0, 0.0]
+        obs, _, terminated, truncated, _ = env.step(np.clip([-(err @ k)], -1, 1).astype(np.float32))
+        assert not terminated
+    assert truncated
+
+
+def test_bad_sizes_are_rejected() -> None:
+    with pytest.raises(ValueError, match="steps must be an integer >= 1"):
+        measure_single(steps=0)
+    with pytest.raises(ValueError, match=r"sizes\[i\] must be an integer >= 1"):
+        measure_vector(sizes=(0,))
+
+
+def test_missing_leaderboard_is_reported_not_faked(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    result = measure_leaderboard()
+    assert result.wall_s is None and result.note.startswith("n/a")
+
+
+def test_write_atomic_replaces_and_leaves_no_temporary(tmp_path: Path) -> None:
+    target = tmp_path / "B.md"
+    write_atomic(target, "one")
+    write_atomic(target, "two")
+    assert target.read_text() == "two" and [p.name for p in tmp_path.iterdir()] == ["B.md"]
+
+
+@pytest.mark.slow
+def test_quick_run_writes_the_report_with_ratios(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "BENCHMARKS.md"
+    assert main(["--quick", "--no-leaderboard", "--output", str(out)]) == 0
+    text = out.read_text()
+    assert text == capsys.readouterr().out
+    for needle in ("CartPole-v1", "Pendulum-v1", "CartPoleVectorEnv", "SyncVectorEnv", "DummyVecEnv", "## Targets"):
+        assert needle in text
+    assert "ratio to CartPole-v1" in text and "skipped (--no-leaderboard)" in text
