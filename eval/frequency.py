@@ -37,8 +37,9 @@ and around controller poles close to it), so a count that disagrees with them is
 differently:
 
 - **gain margins** come as an interval ``(gm_lower, gm_upper)`` of loop-gain factors that keep the
-  loop stable, from all real-axis crossings of :func:`control.stability_margins` (``returnall=True``,
-  ``method="frd"``; its polynomial method returns spurious crossovers for these discrete loops):
+  loop stable, from all real-axis crossings found by :func:`control.stability_margins`
+  (``returnall=True``) on a dense 1500-point response of ``L`` (its polynomial method returns
+  spurious crossovers for these discrete loops):
   ``gm_lower > 0`` is how far the gain may *drop* (an LQR has ``gm_upper = ∞`` and
   ``gm_lower ≈ 0.44``);
 - **phase margin** is the smallest ``|∠L(jω_c) + 180°|`` over all gain crossovers ``ω_c``, lead or lag
@@ -295,8 +296,13 @@ class FrequencyReport:
 
 
 def _margins(loop: control.StateSpace, point: MassPoint, omega: FloatArray) -> None:
-    # method="frd": the polynomial method returns spurious crossovers for these discrete loops.
-    gm, pm, _, _, _, _ = control.stability_margins(loop, returnall=True, method="frd")
+    # Margins from a dense frequency response (the (mag, phase, omega) form of stability_margins):
+    # its polynomial method returns spurious crossovers for these discrete loops, and its "frd"
+    # method fails on some continuous ones (python-control 0.10.2).
+    top = 0.999 * math.pi / float(loop.dt) if _is_discrete(loop) else 1e3
+    dense = np.logspace(-3, math.log10(top), 1500)
+    resp = np.asarray(control.frequency_response(loop, dense).complex).ravel()
+    gm, pm, _, _, _, _ = control.stability_margins((np.abs(resp), np.degrees(np.angle(resp)), dense), returnall=True)
     gms = np.atleast_1d(np.asarray(gm, dtype=np.float64))
     gms = gms[np.isfinite(gms) & (gms > 0)]
     lower = gms[gms < 1.0]

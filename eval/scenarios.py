@@ -362,10 +362,10 @@ def get_scenario(name: str) -> Scenario:
 
     >>> get_scenario("step").version
     1
-    >>> get_scenario("stpe")  # doctest: +ELLIPSIS
+    >>> get_scenario("mass_sweep")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: unknown scenario 'stpe'. Did you mean 'step'? Known scenarios: step, sine, ...
+    ValueError: unknown scenario 'mass_sweep'. Did you mean 'mass-sweep' or ...? Known scenarios: step, sine, ...
     """
     if not isinstance(name, str):
         raise TypeError(f"scenario name must be a str, got {type(name).__name__}")

@@ -88,7 +88,7 @@ def test_never_settling_is_nan_not_a_number() -> None:
 
 def test_sine_metrics_recover_gain_and_lag() -> None:
     dt, n = 0.01, 2000
-    t = np.arange(n + 1) * dt
+    t = np.arange(n + 1, dtype=np.float64) * dt
     omega, ratio, lag = 2.0, 0.7, math.radians(40.0)
     r = 0.25 * np.sin(omega * t)
     x = 0.25 * ratio * np.sin(omega * t - lag)
