@@ -79,12 +79,17 @@ class SB3Agent:
         Name on the leaderboard.
     """
 
-    def __init__(self, model: Any, env_id: str, obs_normalizer: Any | None = None, name: str = "sb3") -> None:
+    def __init__(
+        self, model: Any, env_id: str, obs_normalizer: Any | None = None, name: str = "sb3", history: int = 0
+    ) -> None:
         self.model = model
         self.env_id = env_id
         self.obs_normalizer = obs_normalizer
         self.name = name
+        self.history = history
         self.recurrent = type(model).__name__ == "RecurrentPPO"
+        if self.recurrent and history:
+            raise ValueError("a recurrent policy with an observation history is not supported; use one or the other")
 
     @classmethod
     def load(cls, directory: str | Path, name: str | None = None) -> SB3Agent:
@@ -121,12 +126,15 @@ class SB3Agent:
         import segway_env  # noqa: F401 - registers the ids
 
         env_shape = gym.spec(run["env_id"]).kwargs.get("observe", "state")
+        history = int(run.get("history", 0))
         dim = 6 if env_shape == "state" else 4
+        if history:
+            dim = history * (dim + 1)
         if expected != (dim,):
             raise AgentLoadError(
-                f"{model_path} expects observations of shape {expected}, but {run['env_id']} gives ({dim},)"
+                f"{model_path} expects observations of shape {expected}, but {run['env_id']} with history={history} gives ({dim},)"
             )
-        return cls(model, run["env_id"], normalizer, name or directory.name)
+        return cls(model, run["env_id"], normalizer, name or directory.name, history=history)
 
     def predict(
         self,
@@ -138,11 +146,14 @@ class SB3Agent:
         """Normalised action in [-1, 1], ``(n, 1)`` for ``(n, obs_dim)`` (``(1,)`` for one observation).
 
         Deterministic by default: the benchmark scores the policy's mean action. The recurrent
-        policy's LSTM state travels in ``state`` and is reset where ``episode_start`` is true.
+        policy's LSTM state, or the observation history of a history-based policy, travels in
+        ``state`` and is reset where ``episode_start`` is true.
         """
         obs = np.asarray(observation, dtype=np.float32)
         single = obs.ndim == 1
         batch = obs[None] if single else obs
+        if self.history:
+            return self._predict_history(batch, single, state, episode_start, deterministic)
         if self.obs_normalizer is not None:
             batch = self.obs_normalizer.normalize_obs(batch).astype(np.float32)
         if self.recurrent:
@@ -155,3 +166,33 @@ class SB3Agent:
             state = None
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(len(batch), 1), -1.0, 1.0)
         return (action[0] if single else action), state
+
+    def _predict_history(
+        self,
+        batch: NDArray[np.float32],
+        single: bool,
+        state: Any,
+        episode_start: NDArray[Any] | None,
+        deterministic: bool,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """The same history as :class:`segway_env.history.HistoryObservation` builds, kept in ``state``."""
+        from segway_env.history import history_features, history_push, history_reset
+
+        fresh = history_reset(batch, self.history)
+        if state is None:
+            hist = fresh
+        else:
+            past_obs, past_act, last_action = state
+            hist = history_push((past_obs, past_act), batch, last_action)
+            if episode_start is not None:
+                starts = np.asarray(episode_start, dtype=bool)
+                hist = (
+                    np.where(starts[:, None, None], fresh[0], hist[0]),
+                    np.where(starts[:, None], fresh[1], hist[1]),
+                )
+        features = history_features(hist)
+        if self.obs_normalizer is not None:
+            features = self.obs_normalizer.normalize_obs(features).astype(np.float32)
+        action, _ = self.model.predict(features, deterministic=deterministic)
+        action = np.clip(np.asarray(action, dtype=np.float32).reshape(len(batch), 1), -1.0, 1.0)
+        return (action[0] if single else action), (hist[0], hist[1], action)

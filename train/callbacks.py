@@ -77,7 +77,9 @@ def evaluator_callbacks(cfg: TrainConfig, out: Path) -> list[Any]:
                 normalizer = copy.copy(venv)  # shares the envs, not the statistics: those are frozen copies
                 normalizer.obs_rms = copy.deepcopy(venv.obs_rms)
                 normalizer.training = False
-            agent = SB3Agent(self.model, cfg.env_id, normalizer, name=f"{cfg.algo}@{self.num_timesteps}")
+            agent = SB3Agent(
+                self.model, cfg.env_id, normalizer, name=f"{cfg.algo}@{self.num_timesteps}", history=cfg.history
+            )
             scores = quick_score(agent)
             for key, value in scores.items():
                 self.logger.record(f"eval/{key}", value)

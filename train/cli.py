@@ -64,9 +64,16 @@ def _make_venv(cfg: TrainConfig, seed: int, out: Path, vecnormalize: Path | None
     from stable_baselines3.common.vec_env import VecNormalize
 
     import segway_env  # noqa: F401 - registers the ids
+    from segway_env.history import HistoryObservation
 
     venv = make_vec_env(
-        cfg.env_id, n_envs=cfg.n_envs, seed=seed, env_kwargs=cfg.env_kwargs, monitor_dir=str(out / "monitor")
+        cfg.env_id,
+        n_envs=cfg.n_envs,
+        seed=seed,
+        env_kwargs=cfg.env_kwargs,
+        monitor_dir=str(out / "monitor"),
+        wrapper_class=HistoryObservation if cfg.history else None,  # type: ignore[arg-type]
+        wrapper_kwargs={"k": cfg.history} if cfg.history else None,
     )
     if vecnormalize is not None:
         return VecNormalize.load(str(vecnormalize), venv)
@@ -202,6 +209,7 @@ def train(
         "algo": cfg.algo,
         "env_id": cfg.env_id,
         "normalize": cfg.normalize,
+        "history": cfg.history,
         "seed": seed,
         "timesteps": int(model.num_timesteps),
         "wall_seconds": round(previous.get("wall_seconds", 0.0) + wall, 2),

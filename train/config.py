@@ -69,6 +69,9 @@ class TrainConfig:
         ``net_arch``, ``activation_fn`` (a name: tanh, relu, elu, leaky_relu), ``log_std_init``, ...
     hyperparams : dict
         Remaining constructor arguments of the algorithm, validated against its signature.
+    history : int
+        If > 0, the policy sees the last ``history`` observations and actions
+        (:class:`segway_env.history.HistoryObservation`): a history-based agent.
     eval_freq : int
         Environment steps between evaluations with the shared evaluator (0: none).
     checkpoint_freq : int
@@ -85,6 +88,7 @@ class TrainConfig:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     policy_kwargs: dict[str, Any] = field(default_factory=dict)
     hyperparams: dict[str, Any] = field(default_factory=dict)
+    history: int = 0
     eval_freq: int = 0
     checkpoint_freq: int = 50_000
 
@@ -97,6 +101,8 @@ class TrainConfig:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        if not (isinstance(self.history, int) and self.history >= 0):
+            raise ValueError(f"history must be an integer >= 0 (steps of observation history), got {self.history!r}")
         for name in ("eval_freq", "checkpoint_freq"):
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 0):

@@ -1,21 +1,46 @@
 # PPO hyperparameters keyed by env id (rl-zoo3 style; read with yaml.safe_load).
 # Starting point: rl-zoo3's continuous-control PPO settings (normalised observations and rewards,
-# 2x64 tanh networks, GAE 0.95, 10 epochs), adapted to 1000-step episodes.
+# 2x64 tanh networks, GAE 0.95, 10 epochs), adapted to 1000-step episodes: gamma = 0.999 (a 10 s
+# horizon). With gamma = 0.99 (a 1 s horizon) a 5e5-step run balanced but drove off the track on
+# every episode: the fall penalty several seconds ahead was discounted to nothing.
 Segway-v0:
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 3e6
   n_envs: 8
   policy: MlpPolicy
   normalize: true
-  normalize_kwargs: {gamma: 0.99}
+  normalize_kwargs: {gamma: 0.999}
   policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
   n_steps: 512
   batch_size: 256
-  gamma: 0.99
+  gamma: 0.999
   gae_lambda: 0.95
   n_epochs: 10
   learning_rate: !!float 3e-4
   ent_coef: 0.0
   clip_range: 0.2
   max_grad_norm: 0.5
-  eval_freq: 100000
-  checkpoint_freq: 100000
+  eval_freq: 250000
+  checkpoint_freq: 250000
+
+# The history-based agent facing the Kalman-observer LQR: PPO on the last 10 noisy measurements
+# and actions (100 ms). RecurrentPPO trained at ~85 steps/s on this 2-core machine (an LSTM
+# backward pass per minibatch), too slow for a 1e6-step budget; the MLP on a history runs at PPO speed.
+SegwayMeasured-v0:
+  n_timesteps: !!float 3e6
+  n_envs: 8
+  policy: MlpPolicy
+  history: 10
+  normalize: true
+  normalize_kwargs: {gamma: 0.999}
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  n_steps: 512
+  batch_size: 256
+  gamma: 0.999
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  eval_freq: 250000
+  checkpoint_freq: 250000

@@ -1,17 +1,18 @@
 # SAC hyperparameters keyed by env id (rl-zoo3 style). SAC costs about 30x more CPU per env step
 # than PPO here (one gradient step per env step), so the budget is in 1e5 steps, not 1e6.
+# gamma = 0.995 (a 2 s horizon, halfway to PPO's 0.999: off-policy targets are noisier at long horizons).
 Segway-v0:
   n_timesteps: !!float 1.5e5
   n_envs: 1
   policy: MlpPolicy
   normalize: true
-  normalize_kwargs: {gamma: 0.99, norm_reward: false}
+  normalize_kwargs: {gamma: 0.995, norm_reward: false}
   policy_kwargs: {net_arch: [64, 64]}
   learning_rate: !!float 1e-3
   buffer_size: 300000
   batch_size: 256
   learning_starts: 2000
-  gamma: 0.99
+  gamma: 0.995
   tau: 0.01
   train_freq: 1
   gradient_steps: 1
