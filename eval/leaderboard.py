@@ -180,7 +180,17 @@ def _git_commit() -> dict[str, Any]:
 
 def _versions() -> dict[str, str | None]:
     out: dict[str, str | None] = {"python": platform.python_version()}
-    for pkg in ("segway-gym", "gymnasium", "numpy", "scipy", "control", "matplotlib", "stable-baselines3", "torch"):
+    for pkg in (
+        "segway-gym",
+        "gymnasium",
+        "numpy",
+        "scipy",
+        "control",
+        "matplotlib",
+        "stable-baselines3",
+        "torch",
+        "pymunk",
+    ):
         try:
             out[pkg] = importlib.metadata.version(pkg)
         except importlib.metadata.PackageNotFoundError:
@@ -192,7 +202,8 @@ def _manifest(
     agents: list[AgentResult], scenarios: list[Scenario], wall_time: float, argv: Sequence[str] | None
 ) -> dict[str, Any]:
     envs = {}
-    for env_id in sorted({a.env_id for a in agents} | {"Segway-v0", "SegwayMeasured-v0"}):
+    ids = {a.env_id for a in agents} | {"Segway-v0", "SegwayMeasured-v0"}
+    for env_id in sorted(ids | {s.env_id_for(i) for s in scenarios for i in ids}):
         spec = gym.spec(env_id)
         env: Any = gym.make(env_id, disable_env_checker=True).unwrapped
         envs[env_id] = {
@@ -443,6 +454,40 @@ def board_csv(document: dict[str, Any]) -> str:
     return buf.getvalue()
 
 
+def _sim_to_sim_section(rows: list[dict[str, Any]], scen: list[str]) -> list[str]:
+    """Sim-to-sim: each agent's ``step`` (Lagrangian) against ``rigid-body`` and ``rough-terrain`` (issue 7)."""
+    worlds = [w for w in ("rigid-body", "rough-terrain") if w in scen]
+    if "step" not in scen or not worlds:
+        return []
+    out = [
+        "",
+        "## Sim-to-sim: from the Lagrangian model to pymunk physics",
+        "",
+        "`step` runs on the hand-derived Lagrangian model (RK4); `rigid-body` runs the same seeded episodes on "
+        "pymunk bodies and joints (`SegwayRigid-v0`); `rough-terrain` drives a wheel over 4 cm humps and 1 cm "
+        "roughness (`SegwayWheeled-v0`). J ratio = J(world) / J(step), above 1 the agent lost; Δ score = "
+        "score(world) − score(step). See `docs/rigid_body.md`.",
+        "",
+        "| agent | J step | " + " | ".join(f"J {w} | J ratio | Δ score | falls" for w in worlds) + " |",
+        "|---|---|" + "---|---|---|---|" * len(worlds),
+    ]
+    for r in rows:
+        base = r["scenarios"]["step"]
+        if base["status"] != "ok":
+            continue
+        cells = [_fmt(base["J"]["mean"])]
+        for w in worlds:
+            e = r["scenarios"][w]
+            if e["status"] != "ok":
+                cells += ["n/a", "", "", ""]
+                continue
+            ratio = e["J"]["mean"] / base["J"]["mean"] if base["J"]["mean"] else None
+            delta = e["score"] - base["score"] if e["score"] is not None and base["score"] is not None else None
+            cells += [_fmt(e["J"]["mean"]), _fmt(ratio), _fmt(delta), _fmt(e["fall_rate"], 2)]
+        out.append(f"| {r['agent']} | " + " | ".join(cells) + " |")
+    return out
+
+
 def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym leaderboard") -> str:
     """``LEADERBOARD.md``: generated tables, plots, manifest and limits."""
     doc = board.document
@@ -544,6 +589,7 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
                     _fmt(e["conditions"][c]["J"]) + (" F" if e["conditions"][c]["fall_rate"] > 0 else "") for c in conds
                 ]
                 out.append(f"| {r['agent']} | " + " | ".join(cells) + " |")
+    out += _sim_to_sim_section(rows, scen)
     out += [
         "",
         "## Frequency analysis (linearised at the upright; margins at the plant input)",

@@ -72,7 +72,10 @@ def make_env(env_id: str, scenario: Scenario, episode: EpisodeSpec) -> gym.Env[A
     steps = round(scenario.duration / segway_env.DT)
     kwargs = scenario.env_config(ENV_IDS[env_id], episode)  # type: ignore[arg-type]
     # The rider mass comes from the episode's reset options; no random mass is drawn.
-    return gym.make(env_id, max_episode_steps=steps, disable_env_checker=True, rider_mass_range=None, **kwargs)
+    # The scenario's physics backend picks the registered twin of the agent's id (SegwayRigid-v0, ...).
+    return gym.make(
+        scenario.env_id_for(env_id), max_episode_steps=steps, disable_env_checker=True, rider_mass_range=None, **kwargs
+    )
 
 
 def _reference_kind(ref: object) -> tuple[tuple[float, float] | None, tuple[float, float] | None]:

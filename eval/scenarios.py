@@ -27,6 +27,10 @@ Scenarios (version 1 each)
 ``tilt``        hold ``r = 0`` from a large initial tilt θ₀ ∈ {±0.2, ±0.3, ±0.35} rad (nonlinear).
 ``mass-step``   0.5 m, 1 rad/s sine; at t = 5 s the rider mass changes by +40 kg (cargo on) or
                 −40 kg (cargo off) from 100 kg.
+``rigid-body``  the episodes of ``step`` (same seeds) on pymunk bodies and joints
+                (``SegwayRigid-v0``): the sim-to-sim column, ``docs/rigid_body.md``.
+``rough-terrain`` 1 m step on a wheel rolling over 4 cm humps and 1 cm roughness
+                (``SegwayWheeled-v0``, ``terrain="rough"``).
 ==============  ==========================================================================
 
 Seeds are ``SEED_BASE[name] + i`` for the ``i``-th episode of a condition; changing any number
@@ -41,10 +45,21 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
-from segway_env import MassStep, RandomPushes, Reference, SegwayParams, SineReference, SquareReference, StepReference
+from segway_env import (
+    RIGID_IDS,
+    WHEELED_IDS,
+    MassStep,
+    RandomPushes,
+    Reference,
+    SegwayParams,
+    SineReference,
+    SquareReference,
+    StepReference,
+)
 from segway_env.params import MassRange
 
 __all__ = [
+    "BACKENDS",
     "MASS_GRID",
     "NOMINAL_MASS",
     "SCENARIOS",
@@ -59,6 +74,13 @@ __all__ = [
 ]
 
 Observe = Literal["state", "measured"]
+Backend = Literal["lagrangian", "rigid", "wheeled"]
+#: The physics a scenario runs on, and each backend's map from an agent's env id to the id it runs.
+BACKENDS: dict[str, Mapping[str, str]] = {
+    "lagrangian": {"Segway-v0": "Segway-v0", "SegwayMeasured-v0": "SegwayMeasured-v0"},
+    "rigid": RIGID_IDS,
+    "wheeled": WHEELED_IDS,
+}
 
 #: Rider mass the classical agents are designed for, kg (paper Table 1).
 NOMINAL_MASS = SegwayParams().m
@@ -84,6 +106,8 @@ SEED_BASE: dict[str, int] = {
     "saturation": 80_000,
     "tilt": 90_000,
     "mass-step": 100_000,
+    "rigid-body": 10_000,  # = step's: the same episodes on the other physics
+    "rough-terrain": 110_000,
 }
 
 
@@ -167,6 +191,7 @@ class Scenario:
     observe_kwargs: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     paper: str = ""
     observes: tuple[Observe, ...] = ("state", "measured")
+    backend: Backend = "lagrangian"
 
     def __post_init__(self) -> None:
         if not self.episodes:
@@ -179,6 +204,19 @@ class Scenario:
         unknown = set(self.observe_kwargs) - {"state", "measured"}
         if unknown:
             raise ValueError(f"Scenario.observe_kwargs keys must be 'state' or 'measured', got {sorted(unknown)}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"Scenario.backend must be one of {list(BACKENDS)}, got {self.backend!r}")
+
+    def env_id_for(self, env_id: str) -> str:
+        """The registered id that runs an agent declared for ``env_id`` on this scenario's physics.
+
+        >>> get_scenario("rigid-body").env_id_for("SegwayMeasured-v0")
+        'SegwayRigidMeasured-v0'
+        """
+        ids = BACKENDS[self.backend]
+        if env_id not in ids:
+            raise ValueError(f"env_id must be one of {list(ids)} for backend {self.backend!r}, got {env_id!r}")
+        return ids[env_id]
 
     def supports(self, observe: str) -> bool:
         """Whether an agent observing ``observe`` (``"state"`` or ``"measured"``) can run this scenario."""
@@ -202,6 +240,8 @@ class Scenario:
             "duration_s": self.duration,
             "paper": self.paper,
             "observes": list(self.observes),
+            "backend": self.backend,
+            "env_ids": dict(BACKENDS[self.backend]),
             "env_kwargs": {k: repr(v) for k, v in self.env_kwargs.items()},
             "observe_kwargs": {o: {k: repr(v) for k, v in kw.items()} for o, kw in self.observe_kwargs.items()},
             "episodes": [
@@ -347,6 +387,26 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
                     for label, d in (("cargo on", 40.0), ("cargo off", -40.0))
                 ],
             ),
+        ),
+    ]
+    step_scenario = scen[0]
+    scen += [
+        replace(
+            step_scenario,
+            name="rigid-body",
+            description="the step episodes (same seeds) on pymunk rigid-body physics (SegwayRigid-v0)",
+            episodes=_repeat("rigid-body", k(8), [("m=100 kg", {**nominal, "reference": step})]),
+            backend="rigid",
+            paper="Figs. 7-8, on another simulator",
+        ),
+        Scenario(
+            "rough-terrain",
+            1,
+            "1 m step on a wheel over 4 cm humps and 1 cm roughness (SegwayWheeled-v0, terrain='rough')",
+            _repeat("rough-terrain", k(8), [("m=100 kg", {**nominal, "reference": step})]),
+            env_kwargs={"terrain": "rough"},
+            backend="wheeled",
+            paper="§7 future work (rough terrain)",
         ),
     ]
     return {s.name: s for s in scen}
