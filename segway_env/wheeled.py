@@ -48,6 +48,7 @@ from segway_env.rigid import (
 from segway_env.terrain import Terrain, make_terrain
 
 __all__ = [
+    "ROUGH_TERRAIN_SEED",
     "WHEELED_SOLVER_ITERATIONS",
     "WHEELED_SUBSTEPS",
     "SegwayWheeledEnv",
@@ -63,6 +64,8 @@ WHEELED_SUBSTEPS = 20
 #: Default solver iterations of the wheeled env: the 106 kg load on a 4 kg wheel converges slowly.
 WHEELED_SOLVER_ITERATIONS = 30
 
+#: Seed of the first episode of the evaluator's ``rough-terrain`` scenario (``eval.scenarios.SEED_BASE``).
+ROUGH_TERRAIN_SEED = 110_000
 #: Allowed contact overlap, m (pymunk's default 0.1 is in "pixels": far too loose in metres).
 _COLLISION_SLOP = 1.0e-3
 
@@ -432,7 +435,7 @@ def frame_strip(
     path: str,
     *,
     terrain: str = "rough",
-    seed: int = 0,
+    seed: int = ROUGH_TERRAIN_SEED,
     frames: int = 6,
     every: float = 0.8,
     reference: str = "step",
@@ -523,7 +526,12 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=main.__doc__)
     parser.add_argument("--out", default="docs/rough_terrain_frames.png", help="output PNG")
     parser.add_argument("--terrain", default="rough", choices=["flat", "slope", "bumps", "rough"])
-    parser.add_argument("--seed", type=int, default=0, help="reset seed (initial state, roughness)")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=ROUGH_TERRAIN_SEED,
+        help="reset seed: initial state and roughness (default: the first episode of the rough-terrain scenario)",
+    )
     parser.add_argument("--frames", type=int, default=6, help="number of frames")
     parser.add_argument("--every", type=float, default=0.8, help="time between frames, s")
     args = parser.parse_args(argv)
