@@ -24,9 +24,13 @@ is the evidence that the two backends simulate the same physics and differ only 
 
 Choice of sub-steps and solver iterations (measured, ``docs/rigid_body.md``): with the LQR of the
 env's own weights closing the loop on a 1 m step, over 10 s the largest difference from RK4 is
-4.1 mm / 0.10 mrad at ``h = 1 ms`` (10 sub-steps per 10 ms control period) and halves with ``h``;
+0.41 mm / 0.10 mrad at ``h = 1 ms`` (10 sub-steps per 10 ms control period) and halves with ``h``;
 the solver iterations change nothing measurable between 5 and 30 (the chain has two joints), so
-the default 10 of pymunk is kept. 10 sub-steps cost about 40 µs per control period.
+the default 10 of pymunk is kept. 10 sub-steps cost about 60 µs per control period.
+
+Energy: pymunk dissipates (a frictionless 1 rad swing loses 153 J of 766 J in 10 s at 1 ms, first
+order in ``h``: the velocity-level joint projection), RK4 conserves to 1e-6 J; while balancing the
+loss is 0.07 J. Plot and table in ``docs/rigid_body.md``.
 """
 
 from __future__ import annotations
