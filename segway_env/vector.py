@@ -221,6 +221,8 @@ pushes, mass_step, horizon
         self._schedules: list[PushSchedule | None] = [None] * n
         self._ref_r = np.zeros((n, len(self._times)))
         self._ref_rd = np.zeros((n, len(self._times)))
+        self._rows = np.arange(n)
+        self._row_offsets = self._rows * len(self._times)
         self._ref_filled = np.zeros(n, dtype=np.int64)
         self._delay = np.zeros((n, self.actuation_delay))
         self._delay_pos = 0
@@ -351,8 +353,7 @@ pushes, mass_step, horizon
         push = self._pushes(active, t0)
 
         self._ensure_reference(needed)
-        r0 = self._ref_r[np.arange(n), k]
-        rd0 = self._ref_rd[np.arange(n), k]
+        r0, rd0 = self._reference_at(k)
         cost = self.weights.terms(self._states, r0, rd0, force / self.max_force)
         reward = -self.dt * sum(cost.values())
 
@@ -360,24 +361,33 @@ pushes, mass_step, horizon
             new = rk4_step(self._states, np.stack([force, push], axis=1), self.dt, self._params_map, self.substeps)
         finite = np.isfinite(new).all(axis=1)
         terminated = ~finite | (np.abs(new[:, 2]) > self.fall_angle) | (np.abs(new[:, 0]) > self.track_limit)
-        terminated &= active
-        reward = np.where(terminated, reward - self.fall_penalty, reward)
+        if any_reset:
+            terminated &= active
+        reward[terminated] -= self.fall_penalty
         if not finite.all():
             new[~finite] = np.nan_to_num(new[~finite], nan=0.0, posinf=1e6, neginf=-1e6)
-        self._states = np.where(active[:, None], new, self._states)
-        k = self._k = np.where(active, k + 1, k)
+        if any_reset:
+            self._states = np.where(active[:, None], new, self._states)
+            k = self._k = k + active
+        else:
+            self._states = new
+            k = self._k = k + 1
         if self.max_episode_steps is not None:
-            truncated = active & (k >= self.max_episode_steps)
+            truncated = k >= self.max_episode_steps
+            if any_reset:
+                truncated &= active
         else:
             truncated = np.zeros(n, dtype=np.bool_)
 
-        rows = np.flatnonzero(active) if any_reset else np.arange(n)
-        z = self._step_noise(rows)
-        r1 = self._ref_r[np.arange(n), k]
-        rd1 = self._ref_rd[np.arange(n), k]
-        self._obs[rows] = self._observe(rows, z, r1[rows], rd1[rows])
-        reward = np.where(active, reward, 0.0)
-        info_force, info_push = np.where(active, force, 0.0), np.where(active, push, 0.0)
+        r1, rd1 = self._reference_at(k)
+        if any_reset:
+            rows = np.flatnonzero(active)
+            self._obs[rows] = self._observe(rows, self._step_noise(rows), r1[rows], rd1[rows])
+            reward[resetting] = 0.0
+            info_force, info_push = np.where(active, force, 0.0), np.where(active, push, 0.0)
+        else:
+            self._obs = self._observe(self._rows, self._step_noise(self._rows), r1, rd1)
+            info_force, info_push = force, push
 
         done = terminated | truncated
         final: dict[str, Any] | None = None
@@ -402,8 +412,7 @@ pushes, mass_step, horizon
             for key in _COST_KEYS:
                 cost[key] = np.where(resetting, 0.0, cost[key])
                 cost[key][rr] = reset_cost[key]
-        all_rows = np.arange(n)
-        info = self._info_rows(all_rows, self._k, r1, rd1, info_force, info_push, cost)
+        info = self._info_rows(self._rows, self._k, r1, rd1, info_force, info_push, cost)
         if final is not None:
             self._add_final(info, final)
             self._autoreset[:] = False
@@ -505,7 +514,7 @@ pushes, mass_step, horizon
         rd: FloatArray | None = None,
     ) -> ObsArray:
         """Observations of ``rows``: measured state (+ noise ``z``) and the reference ``r, ṙ`` (step 0 if None)."""
-        s = self._states[rows]
+        s = self._states if len(rows) == self.num_envs else self._states[rows]
         meas = s if self.observe == "state" else s[:, [0, 2]]
         if z is not None:
             meas = meas + z * self.sensor_noise_std
@@ -544,6 +553,11 @@ pushes, mass_step, horizon
         self._ref_rd[i, start:stop] = rd
         self._ref_filled[i] = stop
 
+    def _reference_at(self, k: NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
+        """``r`` and ``ṙ`` of every row at its step index ``k`` (a flat gather: cheaper than 2-D fancy indexing)."""
+        flat = self._row_offsets + k
+        return np.take(self._ref_r, flat), np.take(self._ref_rd, flat)
+
     def _ensure_reference(self, needed: NDArray[np.int64]) -> None:
         short = np.flatnonzero(needed >= self._ref_filled)
         for i in short.tolist():
@@ -558,6 +572,7 @@ pushes, mass_step, horizon
         self._times = shared_time_grid(self.dt, steps)
         self._ref_r = np.concatenate([self._ref_r, np.zeros((self.num_envs, extra))], axis=1)
         self._ref_rd = np.concatenate([self._ref_rd, np.zeros((self.num_envs, extra))], axis=1)
+        self._row_offsets = self._rows * len(self._times)
         self._update_push_table()
 
     def _info_rows(
