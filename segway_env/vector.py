@@ -355,7 +355,7 @@ pushes, mass_step, horizon
         self._ensure_reference(needed)
         r0, rd0 = self._reference_at(k)
         cost = self.weights.terms(self._states, r0, rd0, force / self.max_force)
-        reward = -self.dt * sum(cost.values())
+        reward: FloatArray = -self.dt * np.asarray(sum(cost.values()), dtype=np.float64)
 
         with np.errstate(all="ignore"):  # rows being reset may hold a stale terminal state
             new = rk4_step(self._states, np.stack([force, push], axis=1), self.dt, self._params_map, self.substeps)
