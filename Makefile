@@ -24,8 +24,9 @@ lint: $(STAMP)
 test: lint
 	SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy $(PY) -m pytest -q
 
+# The main job: every registered agent on every scenario -> out/leaderboard/LEADERBOARD.md (1-2 min).
 run: $(STAMP)
-	$(VENV)/bin/segway-demo
+	$(VENV)/bin/segway-leaderboard --out out/leaderboard
 
 # Speed benchmarks side by side with Gymnasium's envs (2-3 min); writes BENCHMARKS.md.
 bench: $(STAMP)
