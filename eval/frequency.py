@@ -348,6 +348,8 @@ def analyse_agent(
         resp = control.frequency_response(t, omega)
         mag = np.asarray(resp.magnitude, dtype=np.float64)
         ph = np.degrees(np.unwrap(np.asarray(resp.phase, dtype=np.float64), axis=-1))
+        # One branch for every agent: the lowest-frequency phase in [−270°, 90°) (so ±180° reads −180°).
+        ph -= 360.0 * np.floor((ph[..., :1] + 270.0) / 360.0)
         point.magnitude_x, point.magnitude_theta = mag[0, 0], mag[1, 0]
         point.phase_x, point.phase_theta = ph[0, 0], ph[1, 0]
         if stable:

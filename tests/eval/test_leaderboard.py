@@ -13,7 +13,7 @@ import pytest
 from eval import plots
 from eval.atomic import atomic_path, write_text
 from eval.cli import eval_main, leaderboard_main
-from eval.leaderboard import Board, run_leaderboard, write_board
+from eval.leaderboard import Board, board_markdown, run_leaderboard, write_board
 from eval.scenarios import Scenario, get_scenario, scenario_with_episodes
 from eval.schema import LEADERBOARD_SCHEMA
 
@@ -152,3 +152,27 @@ def test_segway_eval_runs_one_agent_on_one_scenario(tmp_path: Path, capsys: pyte
     assert {r["agent"] for r in doc["rows"]} == {"pid", "mrac"}
     assert list(doc["rows"][0]["scenarios"]) == ["tilt"]
     assert np.isfinite(doc["rows"][0]["score"])
+
+
+def test_an_agent_that_cannot_run_a_scenario_shows_na_not_a_number() -> None:
+    from eval_test_agents import GainAgent
+
+    class BrokenOnPushes(GainAgent):
+        def predict(
+            self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = False
+        ) -> Any:
+            if np.any(np.abs(np.asarray(observation)[:, 4]) < 1e-9):  # r = 0: the push scenario holds position
+                raise RuntimeError("cannot hold position")
+            return super().predict(observation, state, episode_start, deterministic)
+
+    agent = BrokenOnPushes(name="fragile")
+    warnings: list[str] = []
+    board = run_leaderboard([agent], ["step", "push"], episodes=1, frequency=False, progress=False, log=warnings.append)
+    row = next(r for r in board.document["rows"] if r["agent"] == "fragile")
+    assert row["scenarios"]["push"]["status"] == "n/a" and row["scenarios"]["push"]["score"] is None
+    assert "cannot hold position" in row["scenarios"]["push"]["reason"]
+    assert row["scenarios"]["step"]["status"] == "ok" and row["scenarios_scored"] == 1
+    assert row["score"] == pytest.approx(row["scenarios"]["step"]["score"])
+    assert any("fragile failed on push" in w for w in warnings)
+    md = board_markdown(board, [])
+    assert "n/a" in md
