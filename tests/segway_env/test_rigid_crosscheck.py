@@ -61,7 +61,8 @@ def _closed_loop_error(substeps: int, params: SegwayParams | None = None) -> np.
     return worst
 
 
-def test_open_loop_same_states_and_forces_agree_within_tolerance() -> None:
+def _open_loop_worst(model_overrides: dict[str, float]) -> np.ndarray:
+    """Largest |pymunk − RK4| over 12 random open-loop runs; RK4 on the plant with ``model_overrides``."""
     rng = np.random.default_rng(2026)
     p = SegwayParams()
     worst = np.zeros(4)
@@ -69,15 +70,31 @@ def test_open_loop_same_states_and_forces_agree_within_tolerance() -> None:
         s0 = rng.uniform(-0.1, 0.1, size=4)
         mass = float(rng.uniform(60.0, 140.0))
         plant = p.with_rider_mass(mass)
+        model = {**dataclasses.asdict(plant), **model_overrides}
         forces = rng.uniform(-500.0, 500.0, size=round(OPEN_LOOP_HORIZON / DT))
         pushes = rng.uniform(-100.0, 100.0, size=forces.size)
         world, s = RigidSegway(plant, s0), s0.copy()
         for force, push in zip(forces, pushes, strict=True):
             world.advance(force=float(force), push=float(push), dt=DT, substeps=RIGID_SUBSTEPS)
-            s = rk4_step(s, (force, push), DT, plant, RK4_SUBSTEPS)
+            s = rk4_step(s, (force, push), DT, model, RK4_SUBSTEPS)
         worst = np.maximum(worst, np.abs(world.state - s))
-        assert abs(s[2] - s0[2]) > 0.02  # the forces did move the rider: the check is not trivial
+        assert abs(world.state[2] - s0[2]) > 0.02  # the forces did move the rider: the check is not trivial
+    return worst
+
+
+def test_open_loop_same_states_and_forces_agree_within_tolerance() -> None:
+    worst = _open_loop_worst({})
     assert np.all(worst <= OPEN_LOOP_TOL), f"open-loop difference {worst} exceeds {OPEN_LOOP_TOL}"
+
+
+@pytest.mark.parametrize(
+    ("erratum", "overrides"),
+    [("2: +mgl sin θ, the hanging pendulum", {"g": -9.8}), ("1: Eq. 3 without ½Iθ̇²", {"I": 0.0})],
+)
+def test_the_cross_check_would_catch_the_papers_errata(erratum: str, overrides: dict[str, float]) -> None:
+    """The same open-loop check against the paper's uncorrected equations fails by a wide margin."""
+    worst = _open_loop_worst(overrides)
+    assert worst[0] > 5 * OPEN_LOOP_TOL[0] and worst[2] > 5 * OPEN_LOOP_TOL[2], (erratum, worst)
 
 
 def test_closed_loop_lqr_trajectories_agree_over_ten_seconds() -> None:
