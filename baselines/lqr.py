@@ -68,9 +68,10 @@ class LQRAgent(ClassicalAgent):
 
     Measured (``tests/baselines/test_tracking.py``)
     ------------------------------------------------
-    1 m step, nominal rider (``gym.make("Segway-v0", rider_mass_range=None)``): 2 % settling
-    time about 3.6 s, steady-state error below 1 mm, overshoot about 4 %. Across rider masses
-    40–160 kg it never falls.
+    1 m step from rest, nominal rider (``gym.make("Segway-v0", rider_mass_range=None)``): 2 %
+    settling time 2.87 s, steady-state error below 0.1 mm, overshoot 1.2 %, the cart first backing
+    off by 0.3 m. Across rider masses 40–160 kg it never falls on steps or on the 1 m, 1 rad/s sine;
+    the settling time spreads from 2.9 s (100 kg) to 5.7 s (40 kg, overshoot 6 %) and 4.2 s (160 kg).
 
     Parameters
     ----------

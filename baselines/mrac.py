@@ -65,13 +65,29 @@ class MRACAgent(ClassicalAgent):
 
     Scaling of the learning rates
     -----------------------------
-    The update laws here are written for the force in N and the state in SI units, as in the
-    paper, with ``Q_L = I``. Table 2's :math:`\Gamma_x = \Gamma_r = 5\cdot10^3` are the defaults:
-    in this scaling they give gain changes of a few per cent over an episode, and they keep
-    every rider mass of 40–160 kg upright on steps and sinusoids (``tests/baselines``). Written for
-    the normalised action ``a = F / max_force`` instead, the same adaptation needs rates
-    ``Γ / max_force² = 0.02``: a rate copied from Table 2 into that scaling would be 2.5·10⁵
-    times too fast.
+    The update laws are written for the force in N and the state in SI units, as in the paper,
+    with ``Q_L = I``. Measured on the nonlinear env (``tests/baselines/test_tracking.py``):
+
+    ==========================  =========================  =====================  ==================
+    :math:`\Gamma_x = \Gamma_r`  2 % settling, 1 m step,     worst ``|x − x_m|``,    1 m step with an
+                                40 / 100 / 160 kg           last 2 s of a 1 rad/s   actuation delay of
+                                                            sine, 40 kg             3 / 4 / 5 periods
+    ==========================  =========================  =====================  ==================
+    5·10³ (Table 2)             5.33 / 2.87 / 3.82 s        14 cm                   up / up / up
+    5·10⁴ (default)             4.33 / 2.86 / 3.16 s        7 cm                    up / up / falls
+    5·10⁵                       2.83 / 2.86 / 2.89 s        0.3 cm                  falls / falls / falls
+    LQRAgent (no adaptation)    5.74 / 2.87 / 4.16 s        —                       up / up / up
+    ==========================  =========================  =====================  ==================
+
+    Table 2's rates are stable but barely adapt in this scaling (gains move by about 0.1 % over
+    an episode). Γ = 5·10⁵ makes the step response practically independent of the rider mass
+    and shows the paper's convergence to the reference model (``segway-paper`` uses it for
+    Figs. 15–16), but a 30 ms actuation delay destabilises it — the classic fragility of
+    high-gain adaptation to unmodelled dynamics (Rohrs et al. 1985). The default Γ = 5·10⁴
+    (Table 2 × 10) adapts visibly and survives the evaluator's 40 ms delay. Written for the
+    normalised action ``a = F / max_force`` instead, the same adaptation needs rates
+    ``Γ / max_force²`` (0.2 for the default): a rate copied from the paper into that scaling
+    changes by a factor of 2.5·10⁵.
 
     Sampled-data implementation
     ---------------------------
@@ -99,15 +115,19 @@ class MRACAgent(ClassicalAgent):
 
     Measured (``tests/baselines/test_tracking.py``)
     ------------------------------------------------
-    1 m step, nominal rider: settles like the continuous LQR (2 % in about 3 s), steady-state error
-    below 1 mm; never falls for rider masses 40–160 kg.
+    1 m step from rest: 2 % settling time 2.86 s at the nominal rider, 2.78–4.33 s across
+    40–160 kg (the frozen LQR: 2.87–5.74 s), steady-state error below 2 mm; never falls for
+    40–160 kg on steps or on the 1 m, 1 rad/s sine. Known failure: with the actuator saturated at
+    175 N the adaptation winds up and one seed in three falls where the LQR does not (the agent
+    cannot see the applied force). Over 60 s of noisy sensors the gains stay within 2 % of the
+    design without modification and return to within 1 % with σ-modification.
 
     Parameters
     ----------
     params, max_force, dt, weights
         Nominal model, force scale (N), control period (s), weights of the baseline LQR.
     gamma_x, gamma_r : float
-        Learning rates :math:`\Gamma_x, \Gamma_r` (Table 2: 5·10³), in the scaling above.
+        Learning rates :math:`\Gamma_x, \Gamma_r` (Table 2: 5·10³; default 5·10⁴), in the scaling above.
     lyapunov_Q : array_like, optional
         ``Q_L`` of the Lyapunov equation, 4×4 positive definite (default identity).
     modification : {"none", "sigma", "projection"}
@@ -135,14 +155,14 @@ class MRACAgent(ClassicalAgent):
         max_force: float = DEFAULT_MAX_FORCE,
         dt: float = DT,
         weights: CostWeights | None = None,
-        gamma_x: float = 5e5,
-        gamma_r: float = 5e5,
+        gamma_x: float = 5e4,
+        gamma_r: float = 5e4,
         lyapunov_Q: ArrayLike | None = None,
         modification: Modification = "sigma",
         sigma: float = 0.1,
         projection_radius: float = 0.5,
         hidden_units: int = 0,
-        gamma_w: float = 5e5,
+        gamma_w: float = 5e4,
         seed: int = 0,
     ) -> None:
         super().__init__(max_force=max_force, dt=dt)

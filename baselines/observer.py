@@ -69,8 +69,10 @@ class ObserverLQRAgent(ClassicalAgent):
     Measured (``tests/baselines/test_tracking.py``)
     ------------------------------------------------
     1 m step on ``SegwayMeasured-v0`` with its default noise, nominal rider: 2 % settling time
-    about 3.5 s (close to the full-state LQR), steady-state error a few mm (the noise); never falls
-    for rider masses 40–160 kg.
+    2.83 s (as the full-state LQR), steady-state error about 9 mm (the sensor noise makes the cart
+    wander slowly by a few mm); across 40–160 kg the settling time spreads over 2.8–6.3 s and it
+    never falls. From an estimate 0.3 m, 0.5 m/s, 0.05 rad and 0.4 rad/s wrong the position and tilt
+    errors are at the noise level (RMS 4.8 mm, 1.8 mrad) after 1 s.
 
     Parameters
     ----------

@@ -53,10 +53,11 @@ class PIDAgent(ClassicalAgent):
     N/(rad·s), ``kp_x = 0.06`` rad/m, ``kd_x = 0.1`` rad·s/m, ``ki_x = 0``. A PD–PD cascade is a
     (structured) state feedback, so it could in principle copy the LQR's gain; the classical
     tuning with an angle integrator gives slower poles (slowest near −0.4 rad/s at the nominal
-    rider). Measured (``tests/baselines/test_tracking.py``): 1 m step, nominal rider, 2 % settling
-    time about 9 s and a zero steady-state error in the limit (the position error decays with the
-    slow integrator mode); never falls for rider masses 40–160 kg; slower and costlier than the
-    LQR everywhere, the shortfall the paper reports for PID.
+    rider). Measured (``tests/baselines/test_tracking.py``): 1 m step from rest, nominal rider,
+    2 % settling time 4.45 s, 13 mm error left at 10 s (decaying with the slow integrator mode);
+    no fall on steps for 40–160 kg (settling 4.2–6.8 s), but on the 1 m, 1 rad/s sine it drops
+    riders of 130 kg and more within a second. Slower and costlier than the LQR: the shortfall
+    the paper reports for PID.
 
     Parameters
     ----------

@@ -54,6 +54,8 @@ FIGURES = (
 #: Rider masses of the uncertainty figures, kg (the evaluator's sweep range).
 MASSES = (40.0, 70.0, 100.0, 130.0, 160.0)
 _ZERO = [0.0, 0.0, 0.0, 0.0]
+#: MRAC learning rate (force in N) of Figs. 15–16: fast enough to show convergence within 10 s.
+FAST_RATE = 5e5
 
 
 @dataclass(frozen=True)
@@ -326,7 +328,12 @@ def _observer(out: Path, claims: list[Claim]) -> None:
 
 
 def _mrac_sine(out: Path, claims: list[Claim]) -> None:
-    """Figs. 15–16: MRAC on a 1 m, 1 rad/s sinusoid, riders of 40, 100 and 160 kg."""
+    """Figs. 15–16: MRAC on a 1 m, 1 rad/s sinusoid, riders of 40, 100 and 160 kg.
+
+    Drawn with Γ = 5·10⁵, the rate at which the convergence the paper describes is visible within
+    10 s; the model-following error of Table 2's 5·10³ and of the agent's default 5·10⁴ is reported
+    beside it (see :class:`baselines.MRACAgent` on the scaling and on the delay fragility of 5·10⁵).
+    """
     import matplotlib.pyplot as plt
 
     masses = (40.0, 100.0, 160.0)
@@ -334,8 +341,9 @@ def _mrac_sine(out: Path, claims: list[Claim]) -> None:
     err_first: dict[float, float] = {}
     err_last: dict[float, float] = {}
     err_table2: dict[float, float] = {}
+    err_default: dict[float, float] = {}
     for j, mass in enumerate(masses):
-        ep = _step_env(MRACAgent(), mass, reference="sine")
+        ep = _step_env(MRACAgent(gamma_x=FAST_RATE, gamma_r=FAST_RATE), mass, reference="sine")
         sm = np.array([mem[0][0] for mem in ep.memories])  # memories[k][0]: s_m at the time of states[k + 1]
         e = ep.states[1:] - sm
         t = ep.time[1:]
@@ -344,6 +352,9 @@ def _mrac_sine(out: Path, claims: list[Claim]) -> None:
         tab = _step_env(MRACAgent(gamma_x=5e3, gamma_r=5e3), mass, reference="sine")
         e2 = tab.states[1:] - np.array([mem[0][0] for mem in tab.memories])
         err_table2[mass] = float(np.abs(e2[tab.time[1:] >= 8.0, 0]).max())
+        dflt = _step_env(MRACAgent(), mass, reference="sine")
+        e3 = dflt.states[1:] - np.array([mem[0][0] for mem in dflt.memories])
+        err_default[mass] = float(np.abs(e3[dflt.time[1:] >= 8.0, 0]).max())
         color = f"C{j}"
         if j == 0:
             ax[0].plot(ep.time, ep.references, "k--", lw=0.8, label="reference r")
@@ -361,7 +372,7 @@ def _mrac_sine(out: Path, claims: list[Claim]) -> None:
             label=f"Γ = 5e3 (Table 2), {mass:.0f} kg",
         )
     ax[0].set_ylabel("cart position [m]")
-    ax[0].set_title("Figs. 15–16: MRAC, 1 m, 1 rad/s sine, riders 40 / 100 / 160 kg")
+    ax[0].set_title("Figs. 15–16: MRAC (Γ = 5e5), 1 m, 1 rad/s sine, riders 40 / 100 / 160 kg")
     ax[0].legend(ncol=3, fontsize=7, loc="lower left")
     ax[1].set_ylabel("tilt θ [rad]")
     ax[1].legend(ncol=2, fontsize=7, loc="lower left")
@@ -371,7 +382,8 @@ def _mrac_sine(out: Path, claims: list[Claim]) -> None:
     ax[2].legend(ncol=2, fontsize=7, loc="upper right")
     _save(fig, out / FIGURES[4])
     txt = "; ".join(
-        f"{m:.0f} kg: {100 * err_first[m]:.1f} cm → {100 * err_last[m]:.1f} cm (Table 2 rates: {100 * err_table2[m]:.1f} cm)"
+        f"{m:.0f} kg: {100 * err_first[m]:.1f} cm → {100 * err_last[m]:.1f} cm (last 2 s with Table 2's 5e3: "
+        f"{100 * err_table2[m]:.1f} cm, with the default 5e4: {100 * err_default[m]:.1f} cm)"
         for m in masses
     )
     off = [m for m in masses if m != 100.0]
@@ -386,7 +398,8 @@ def _mrac_sine(out: Path, claims: list[Claim]) -> None:
                 all(err_table2[m] > 2 * err_last[m] for m in off),
                 "; with Table 2's 5·10³ in this scaling the error does not shrink within 10 s",
                 "; Table 2's 5·10³ does as well",
-            ),
+            )
+            + "; 5·10⁵ falls under a 30 ms actuation delay, so the agent's default is 5·10⁴",
         )
     )
 
