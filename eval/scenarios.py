@@ -201,6 +201,10 @@ class Scenario:
         seeds = [(e.condition, e.seed) for e in self.episodes]
         if len(set(seeds)) != len(seeds):
             raise ValueError(f"Scenario {self.name!r} repeats a (condition, seed) pair; give each episode its own seed")
+        if not self.observes or set(self.observes) - {"state", "measured"}:
+            raise ValueError(
+                f"Scenario.observes must be a non-empty tuple of 'state' / 'measured', got {self.observes!r}"
+            )
         unknown = set(self.observe_kwargs) - {"state", "measured"}
         if unknown:
             raise ValueError(f"Scenario.observe_kwargs keys must be 'state' or 'measured', got {sorted(unknown)}")

@@ -104,3 +104,20 @@ def test_unsupported_observation_is_not_applicable() -> None:
     only_measured = Scenario(s.name, s.version, s.description, s.episodes[:1], 1.0, observes=("measured",))
     with pytest.raises(ScenarioNotApplicable, match="supports observations"):
         run_scenario(GainAgent(), only_measured)
+
+
+def test_scenario_data_is_validated() -> None:
+    s = get_scenario("step")
+    with pytest.raises(ValueError, match="observes must be a non-empty tuple"):
+        Scenario(s.name, 1, "", s.episodes, observes=("states",))  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="repeats a"):
+        Scenario(s.name, 1, "", (s.episodes[0], s.episodes[0]))
+    with pytest.raises(ValueError, match="seed must be an integer >= 0"):
+        EpisodeSpec(-1, 100.0, StepReference(), "c")
+    with pytest.raises(ValueError, match="rider_mass must be a finite mass > 0 kg"):
+        EpisodeSpec(0, 0.0, StepReference(), "c")
+    with pytest.raises(ValueError, match="episodes_per_condition must be >= 1"):
+        scenario_with_episodes(s, 0)
+    more = scenario_with_episodes(s, 3)
+    assert [e.seed for e in more.episodes] == [s.episodes[0].seed + i for i in range(3)]
+    assert more.version == s.version
