@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from eval.leaderboard import DEFAULT_AGENTS, run_leaderboard, write_board
+from eval.leaderboard import run_leaderboard, write_board
 from eval.registry import agent_names
 from eval.scenarios import SCENARIO_NAMES, get_scenario
 
@@ -49,10 +49,10 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--agents",
         nargs="+",
-        default=list(DEFAULT_AGENTS),
+        default=None,
         metavar="AGENT",
-        help=f"agents: registered names ({', '.join(agent_names())}), SB3 .zip files or module:attribute "
-        f"(default: {' '.join(DEFAULT_AGENTS)}; mrac is always added)",
+        help=f"agents: registered names, run directories, SB3 .zip files or module:attribute "
+        f"(default: every registered agent, now {' '.join(agent_names())}; mrac is always added)",
     )
     parser.add_argument("--agent", action="append", default=[], metavar="AGENT", help="one more agent (repeatable)")
     parser.add_argument(
@@ -69,7 +69,7 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
         for s in args.scenarios:
             get_scenario(s)
         board = run_leaderboard(
-            [*args.agents, *args.agent],
+            [*(agent_names() if args.agents is None else args.agents), *args.agent],
             args.scenarios,
             episodes=args.episodes,
             frequency=not args.no_frequency,

@@ -30,7 +30,7 @@ import segway_env
 from eval.atomic import write_json, write_text
 from eval.frequency import FrequencyReport, analyse_agent
 from eval.metrics import CVAR_ALPHA, FALL_COST_RATE, METRIC_NAMES, summarize
-from eval.registry import REFERENCE_AGENT, agent_env_id, agent_name, resolve_agent
+from eval.registry import REFERENCE_AGENT, agent_env_id, agent_name, agent_names, resolve_agent
 from eval.runner import ScenarioNotApplicable, ScenarioRun, run_scenario
 from eval.scenarios import MASS_GRID, SCENARIO_NAMES, TRAINING_RANGE, Scenario, get_scenario, scenario_with_episodes
 from eval.scoring import BOOTSTRAP_SEED, N_BOOTSTRAP, scenario_indices, score_agent
@@ -288,7 +288,7 @@ def _document(agents: list[AgentResult], scenarios: list[Scenario], manifest: di
 
 
 def run_leaderboard(
-    agents: Sequence[Any] = DEFAULT_AGENTS,
+    agents: Sequence[Any] | None = None,
     scenarios: Sequence[str | Scenario] = SCENARIO_NAMES,
     *,
     episodes: int | None = None,
@@ -301,9 +301,10 @@ def run_leaderboard(
 
     Parameters
     ----------
-    agents : sequence
-        Registered names, SB3 ``.zip`` paths, ``module:attribute`` or agent objects. The reference
-        agent (``mrac``) is added when missing, since every score needs it.
+    agents : sequence, optional
+        Registered names, run directories, SB3 ``.zip`` paths, ``module:attribute`` or agent
+        objects; default every registered agent (:func:`eval.registry.agent_names`). The
+        reference agent (``mrac``) is added when missing, since every score needs it.
     scenarios : sequence
         Scenario names (or :class:`Scenario` objects).
     episodes : int, optional
@@ -318,7 +319,7 @@ def run_leaderboard(
         Receives warnings (an agent that failed a scenario).
     """
     start = time.perf_counter()
-    specs = list(agents)
+    specs = list(agent_names() if agents is None else agents)
     if not any(s == REFERENCE_AGENT for s in specs if isinstance(s, str)):
         specs.append(REFERENCE_AGENT)
     built = [resolve_agent(s) for s in specs]

@@ -7,9 +7,10 @@ evaluator also reads, when present, ``name``, ``env_id`` (``"Segway-v0"`` or
 ``"SegwayMeasured-v0"``) and ``as_statespace()`` (the controller from observation to normalised
 action, for the frequency analysis).
 
-Registered names (classical, from :mod:`baselines`): ``lqr``, ``kalman-lqr``, ``mrac``, ``pid``.
-The zoo of learned agents registers its own names with :func:`register_agent`, or through the
-``segway_gym.agents`` entry-point group (each entry point loads a zero-argument factory).
+Registered names: the classical agents of :mod:`baselines` (``lqr``, ``kalman-lqr``, ``mrac``,
+``pid``), then every entry shipped in the zoo (``agents/zoo/<name>/``, loaded with
+:func:`agents.zoo.load_zoo_agent`), then the ``segway_gym.agents`` entry-point group (each entry
+point loads a zero-argument factory); :func:`register_agent` adds more at run time.
 
 Evaluating your own agent
 -------------------------
@@ -17,7 +18,9 @@ Evaluating your own agent
 accepts, besides a registered name:
 
 - an object with ``predict`` (Python API: ``evaluate(my_agent, "step")``);
-- ``path/to/model.zip``: a stable-baselines3 model, loaded with the algorithm named by a prefix
+- a run directory (``segway-train --out`` folder or zoo entry with ``model.zip``, ``run.json`` and
+  ``vecnormalize.pkl``): loaded with :meth:`agents.sb3_agent.SB3Agent.load`, normalisation included;
+- ``path/to/model.zip``: a bare stable-baselines3 model, loaded with the algorithm named by a prefix
   ``ppo:path.zip`` (``a2c``, ``ddpg``, ``ppo``, ``sac``, ``td3``, ``recurrentppo``, ``tqc``, ``trpo``)
   or, without one, with each of those in turn; its env id follows from its observation space
   (6 → ``Segway-v0``, 4 → ``SegwayMeasured-v0``). Models trained under ``VecNormalize`` must be
@@ -99,14 +102,32 @@ _REGISTRY: dict[str, AgentFactory] = {
 _entry_points_loaded = False
 
 
+def _zoo_factory(name: str) -> AgentFactory:
+    def factory() -> Any:
+        from agents.zoo import load_zoo_agent
+
+        return load_zoo_agent(name)
+
+    factory.__name__ = f"load_zoo_{name}"
+    return factory
+
+
 def _load_entry_points() -> None:
+    """Add the zoo's shipped entries and the ``segway_gym.agents`` entry points (once, lazily)."""
     global _entry_points_loaded
     if _entry_points_loaded:
         return
     _entry_points_loaded = True
+    try:
+        from agents.zoo import zoo_names
+    except ImportError:  # the zoo needs the train extra (stable-baselines3); without it, no learned agents
+        names: list[str] = []
+    else:
+        names = zoo_names()
+    for name in names:
+        _REGISTRY.setdefault(name, _zoo_factory(name))
     for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
-        if ep.name not in _REGISTRY:
-            _REGISTRY[ep.name] = ep.load
+        _REGISTRY.setdefault(ep.name, ep.load)
 
 
 def register_agent(name: str, factory: AgentFactory, *, overwrite: bool = False) -> None:
@@ -252,6 +273,10 @@ def resolve_agent(spec: Any) -> Any:
         return make_agent(spec)
     if spec.endswith(".zip"):
         return _check_agent(_load_sb3(spec), spec)
+    if Path(spec).is_dir():
+        from agents.sb3_agent import SB3Agent
+
+        return _check_agent(SB3Agent.load(spec), spec)
     if ":" in spec and not spec.startswith((".", "/")):
         return _check_agent(_load_object(spec), spec)
     raise _unknown(spec)

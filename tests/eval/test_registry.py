@@ -80,3 +80,11 @@ def test_an_sb3_model_file_is_an_agent(tmp_path: Path) -> None:
         assert action.shape == (3, 1)
     with pytest.raises(FileNotFoundError, match="does not exist"):
         resolve_agent(str(tmp_path / "missing.zip"))
+    # A run directory (segway-train --out / zoo layout) loads through agents.SB3Agent.
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    model.save(run_dir / "model.zip")
+    (run_dir / "run.json").write_text('{"algo": "ppo", "env_id": "Segway-v0"}')
+    agent = resolve_agent(str(run_dir))
+    assert agent.env_id == "Segway-v0" and agent.name == "run"
+    assert resolve_agent(str(run_dir)).predict(np.zeros((2, 6), np.float32))[0].shape == (2, 1)
