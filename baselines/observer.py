@@ -14,7 +14,6 @@ from baselines._common import (
     ClassicalAgent,
     FloatArray,
     State,
-    check_nonnegative,
     check_positive,
     require_stable,
 )
@@ -115,7 +114,7 @@ class ObserverLQRAgent(ClassicalAgent):
         self.noise_std = (float(std[0]), float(std[1]))
         self.process_noise_std = check_positive("process_noise_std", process_noise_std, "N")
         self.force_limit = (
-            None if force_limit is None else min(check_nonnegative("force_limit", force_limit, "N"), self.max_force)
+            None if force_limit is None else min(check_positive("force_limit", force_limit, "N"), self.max_force)
         )
         self.C = np.array(OUTPUT_MATRIX)
         Rv = np.diag(std**2)

@@ -136,6 +136,8 @@ def test_observer_refuses_bad_noise() -> None:
         ObserverLQRAgent(noise_std=(0.005,))
     with pytest.raises(ValueError, match="process_noise_std must be finite and > 0"):
         ObserverLQRAgent(process_noise_std=0.0)
+    with pytest.raises(ValueError, match="force_limit must be finite and > 0"):
+        ObserverLQRAgent(force_limit=0.0)
 
 
 def test_mrac_refuses_bad_options() -> None:
