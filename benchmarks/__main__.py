@@ -12,7 +12,6 @@ from benchmarks.report import Results, render, write_atomic
 from benchmarks.suite import (
     machine_info,
     measure_leaderboard,
-    measure_physics,
     measure_ppo,
     measure_single,
     measure_vector,
@@ -43,14 +42,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         single = measure_single(steps=200, rounds=1)
         log("vector env (quick)")
         vector = measure_vector(sizes=(1, 8), env_steps=400, sync_env_steps=200, rounds=1)
-        physics = measure_physics(sizes=(8,), repeats=50)
         log("PPO (quick)")
         ppo = measure_ppo(num_envs=2, timesteps=512)
     else:
         log("single env")
         single = measure_single()
-        log("physics")
-        physics = measure_physics()
         log("vector env")
         vector = measure_vector()
         log("PPO")
@@ -64,7 +60,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         board = measure_leaderboard(timeout_s=args.leaderboard_timeout)
     machine["load_end"] = _load()
     command = "python -m benchmarks" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip()
-    text = render(Results(machine, single, vector, physics, ppo, board, command.strip(), time.perf_counter() - start))
+    text = render(Results(machine, single, vector, ppo, board, command.strip(), time.perf_counter() - start))
     print(text)
     write_atomic(args.output, text + "\n")
     log(f"wrote {args.output}")

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from benchmarks.suite import LeaderboardResult, PhysicsResult, PPOResult, SingleResult, VectorResult
+from benchmarks.suite import RHS_NAME, RK4_NAME, SINGLE_IDS, LeaderboardResult, PPOResult, SingleResult, VectorResult
 
 __all__ = ["Results", "render", "write_atomic"]
 
@@ -25,7 +25,6 @@ class Results:
     machine: dict[str, Any]
     single: SingleResult
     vector: VectorResult
-    physics: PhysicsResult
     ppo: PPOResult | None
     leaderboard: LeaderboardResult
     command: str
@@ -76,40 +75,43 @@ def render(res: Results) -> str:
         "| env | µs / step | ratio to CartPole-v1 | ratio to Pendulum-v1 |",
         "|-----|----------:|---------------------:|---------------------:|",
     ]
-    for env_id, us in single.items():
+    for env_id in SINGLE_IDS:
+        us = single[env_id]
         lines.append(f"| {env_id} | {us:.1f} | {us / cart:.2f} | {us / pend:.2f} |")
-    ph = res.physics
+    rhs_us, rk4_us = single[RHS_NAME], single[RK4_NAME]
+    for name in (RHS_NAME, RK4_NAME):
+        lines.append(f"| *physics only:* `{name}` | {single[name]:.1f} | {single[name] / cart:.2f} | — |")
     lines += [
         "",
-        f"Physics alone: one `segway_rhs` on a single state {ph.rhs_single_us:.1f} µs, one `rk4_step` "
-        f"(4 evaluations) {ph.rk4_single_us:.1f} µs, i.e. {ph.rk4_single_us / single['Segway-v0']:.0%} of "
-        "the `Segway-v0` step; "
-        + ", ".join(f"`rk4_step` on {n} rows {us:.0f} µs" for n, us in ph.rk4_batch_us.items())
-        + ".",
+        f"The physics (one `rk4_step`, four `segway_rhs` evaluations) is {rk4_us / single['Segway-v0']:.0%} "
+        "of a `Segway-v0` step; the rest is the action check, the cost terms, the observation and `info`, "
+        "and the three Gymnasium wrappers that `gym.make` adds to every env.",
         "",
     ]
     v = res.vector
     names = list(v.sps)
-    cp, seg_r, seg_l, sync = names
+    cp, seg_r, seg_l, sync, rk4 = names
     lines += [
         f"## Vector env: env-steps per second (median of {v.rounds} rounds)",
         "",
         "| envs | CartPoleVectorEnv | SegwayVectorEnv, random actions | ratio | SegwayVectorEnv, LQR actions "
-        "| ratio | SyncVectorEnv of Segway-v0 | SegwayVectorEnv (random) / Sync |",
+        "| ratio | SyncVectorEnv of Segway-v0 | SegwayVectorEnv (random) / Sync | `rk4_step` alone | ratio |",
         "|-----:|------------------:|-------------------------------:|------:|----------------------------:"
-        "|------:|---------------------------:|--------------------------------:|",
+        "|------:|---------------------------:|--------------------------------:|-----------------:|------:|",
     ]
     for n in v.sizes:
-        c, r, q, s = v.sps[cp][n], v.sps[seg_r][n], v.sps[seg_l][n], v.sps[sync][n]
+        c, r, q, s, ceiling = v.sps[cp][n], v.sps[seg_r][n], v.sps[seg_l][n], v.sps[sync][n], v.sps[rk4][n]
         lines.append(
             f"| {n} | {_fmt_rate(c)} | {_fmt_rate(r)} | {_ratio(r, c)} | {_fmt_rate(q)} | {_ratio(q, c)} "
-            f"| {_fmt_rate(s)} | {_ratio(r, s)} |"
+            f"| {_fmt_rate(s)} | {_ratio(r, s)} | {_fmt_rate(ceiling)} | {_ratio(ceiling, c)} |"
         )
     lines += [
         "",
         "Random actions make the rider fall within about 0.3 s, so that column is mostly episode starts "
         "(each row draws its episode from its own generator, in Python, to stay bit-identical to the single "
-        "env); the LQR column keeps every rider up for the 10 s episode and measures stepping.",
+        "env); the LQR column keeps every rider up for the 10 s episode and measures stepping. "
+        "`rk4_step` alone is the physics of one batch step with nothing else (no env): the ceiling "
+        "of any env built on the shared `segway_rhs`; all ratios are to CartPoleVectorEnv.",
         "",
     ]
     if res.ppo is None:
@@ -140,7 +142,7 @@ def render(res: Results) -> str:
     ]
     single_ratio = single["Segway-v0"] / cart
     big = max(v.sizes)
-    c_big, r_big, q_big = v.sps[cp][big], v.sps[seg_r][big], v.sps[seg_l][big]
+    c_big, r_big, q_big, p_big = v.sps[cp][big], v.sps[seg_r][big], v.sps[seg_l][big], v.sps[rk4][big]
     lines += [
         "## Targets",
         "",
@@ -151,14 +153,15 @@ def render(res: Results) -> str:
         f"{_verdict(max((r_big or 0.0), (q_big or 0.0)) / (c_big or 1.0) >= VECTOR_TARGET)}.",
         "",
         "Why: CartPole integrates one explicit Euler step of two scalar equations; `Segway-v0` integrates "
-        "RK4, four evaluations of the shared `segway_rhs` (numpy, float64, a 2x2 mass-matrix solve each). "
-        f"On one state the physics alone ({ph.rk4_single_us:.0f} µs) is already "
-        f"{ph.rk4_single_us / cart:.0f}x CartPole's whole step: numpy costs about a microsecond per "
-        "operation on a 4-element array, and `segway_rhs` performs a few dozen of them. Even pure-Python "
-        "float arithmetic (which would mean a second copy of the equations, forbidden by DESIGN.md) needs "
-        "four RK4 stages of about 30 operations each, a few microseconds. In batch, float64 `sin`/`cos` "
-        "run at a few ns per element and RK4 needs eight of them per row and step, plus the mass-matrix "
-        "algebra on every stage.",
+        "RK4, four evaluations of the shared `segway_rhs` (numpy, float64, the 2x2 mass-matrix solve each "
+        f"time). On one state the physics alone ({rk4_us:.0f} µs, one `segway_rhs` {rhs_us:.0f} µs) is "
+        f"already {rk4_us / cart:.0f}x CartPole's whole step: numpy costs about a microsecond per operation "
+        "on a 4-element array and `segway_rhs` performs a few dozen. A pure-Python float version would be "
+        "a second copy of the equations (DESIGN.md forbids it) and would still need four stages of about "
+        f"30 operations. In batch, `rk4_step` alone reaches {_ratio(p_big, c_big)} of CartPoleVectorEnv at "
+        f"{big} envs: float64 `sin`/`cos` cost a few ns per element, RK4 takes eight per row and step, "
+        "plus the mass-matrix algebra at every stage, against CartPole's one Euler step. No overhead "
+        "removed from the env can lift it above that ceiling.",
         "",
     ]
     return "\n".join(lines)

@@ -31,13 +31,11 @@ from segway_env.dynamics import linearize
 __all__ = [
     "LeaderboardResult",
     "PPOResult",
-    "PhysicsResult",
     "SingleResult",
     "VectorResult",
     "lqr_gain",
     "machine_info",
     "measure_leaderboard",
-    "measure_physics",
     "measure_ppo",
     "measure_single",
     "measure_vector",
@@ -83,7 +81,11 @@ def lqr_gain() -> NDArray[np.float64]:
 # ---------------------------------------------------------------------- single env
 @dataclass(frozen=True)
 class SingleResult:
-    """Median time of one ``env.step`` through ``gym.make`` (wrappers included), µs, per env id."""
+    """Median time of one ``env.step`` through ``gym.make`` (wrappers included), µs, per env id.
+
+    Also, measured in the same rounds, one ``segway_rhs`` and one ``rk4_step`` call on a single
+    state (keys :data:`RHS_NAME`, :data:`RK4_NAME`): the physics inside a ``Segway-v0`` step.
+    """
 
     step_us: dict[str, float]
     steps: int
@@ -118,7 +120,35 @@ def measure_single(steps: int = 4000, rounds: int = 5, seed: int = 0) -> SingleR
     _check_positive_int("steps", steps)
     _check_positive_int("rounds", rounds)
     runners = {env_id: _single_runner(env_id, steps, seed) for env_id in SINGLE_IDS}
+    runners.update(_physics_runners(steps))
     return SingleResult(_median_of_rounds(rounds, runners), steps, rounds)
+
+
+#: Names of the physics-only contenders of :func:`measure_single`.
+RHS_NAME, RK4_NAME = "segway_rhs (one call)", "rk4_step (one state)"
+
+
+def _physics_runners(steps: int) -> dict[str, Callable[[], float]]:
+    from segway_env import SegwayParams
+    from segway_env.dynamics import rk4_step, segway_rhs
+
+    params = SegwayParams()
+    x = np.array([0.1, 0.0, 0.05, 0.0])
+
+    def timed(fn: Callable[[], object]) -> Callable[[], float]:
+        def run() -> float:
+            start = time.perf_counter()
+            for _ in range(steps):
+                fn()
+            return (time.perf_counter() - start) / steps * 1e6
+
+        run()
+        return run
+
+    return {
+        RHS_NAME: timed(lambda: segway_rhs(0.0, x, (10.0, 0.0), params)),
+        RK4_NAME: timed(lambda: rk4_step(x, (10.0, 0.0), 0.01, params)),
+    }
 
 
 # ---------------------------------------------------------------------- vector env
@@ -131,8 +161,8 @@ class VectorResult:
     rounds: int = 3
 
 
-def _steps_for(num_envs: int, env_steps: int) -> int:
-    return int(min(3000, max(10, env_steps // num_envs)))
+def _steps_for(num_envs: int, env_steps: int, least: int = 10) -> int:
+    return int(min(3000, max(least, env_steps // num_envs)))
 
 
 def _cartpole_vector_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
@@ -196,14 +226,35 @@ def _sync_vector_runner(num_envs: int, steps: int, seed: int) -> Callable[[], fl
     return run
 
 
+def _rk4_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
+    """Row-steps per second of the physics alone (RK4 on the batch, per-row masses): an upper bound."""
+    from segway_env.dynamics import rk4_step
+
+    rng = np.random.default_rng(seed)
+    states = rng.uniform(-0.05, 0.05, size=(num_envs, 4))
+    inputs = np.zeros((num_envs, 2))
+    params = {"m": rng.uniform(60.0, 140.0, size=num_envs)}
+
+    def run() -> float:
+        start = time.perf_counter()
+        for _ in range(steps):
+            rk4_step(states, inputs, 0.01, params)
+        return num_envs * steps / (time.perf_counter() - start)
+
+    run()
+    return run
+
+
 def measure_vector(
     sizes: Sequence[int] = (1, 64, 1024, 4096),
-    env_steps: int = 200_000,
-    sync_env_steps: int = 20_000,
+    env_steps: int = 60_000,
+    sync_env_steps: int = 3_000,
     rounds: int = 3,
     seed: int = 0,
 ) -> VectorResult:
     """Env-steps/s of ``CartPoleVectorEnv``, ``SegwayVectorEnv`` (random and LQR actions), ``SyncVectorEnv``.
+
+    Also the row-steps/s of ``rk4_step`` alone on the same batch: what the physics allows.
 
     ``env_steps`` (``sync_env_steps`` for the much slower ``SyncVectorEnv``) env-steps per round
     and contender, at least 10 batch steps. Random actions make a Segway rider fall within about
@@ -213,7 +264,13 @@ def measure_vector(
     for name, value in (("env_steps", env_steps), ("sync_env_steps", sync_env_steps), ("rounds", rounds)):
         _check_positive_int(name, value)
     sizes = tuple(_check_positive_int("sizes[i]", n) for n in sizes)
-    names = ("CartPoleVectorEnv", "SegwayVectorEnv (random)", "SegwayVectorEnv (LQR)", "SyncVectorEnv Segway-v0")
+    names = (
+        "CartPoleVectorEnv",
+        "SegwayVectorEnv (random)",
+        "SegwayVectorEnv (LQR)",
+        "SyncVectorEnv Segway-v0",
+        "rk4_step alone",
+    )
     sps: dict[str, dict[int, float | None]] = {name: {} for name in names}
     for n in sizes:
         steps = _steps_for(n, env_steps)
@@ -221,49 +278,12 @@ def measure_vector(
             names[0]: _cartpole_vector_runner(n, steps, seed),
             names[1]: _segway_vector_runner(n, steps, seed, "random"),
             names[2]: _segway_vector_runner(n, steps, seed, "lqr"),
-            names[3]: _sync_vector_runner(n, _steps_for(n, sync_env_steps), seed),
+            names[3]: _sync_vector_runner(n, _steps_for(n, sync_env_steps, least=2), seed),
+            names[4]: _rk4_runner(n, steps, seed),
         }
         for name, rate in _median_of_rounds(rounds, contenders).items():
             sps[name][n] = rate
     return VectorResult(sizes, sps, rounds)
-
-
-# ---------------------------------------------------------------------- where the time goes
-@dataclass(frozen=True)
-class PhysicsResult:
-    """Time of the physics alone: one ``segway_rhs`` and one ``rk4_step``, single state and batch, µs."""
-
-    rhs_single_us: float
-    rk4_single_us: float
-    rk4_batch_us: dict[int, float]
-
-
-def measure_physics(sizes: Sequence[int] = (4096,), repeats: int = 2000, seed: int = 0) -> PhysicsResult:
-    """Time :func:`segway_rhs` and :func:`rk4_step` on one state and on batches (per-row masses)."""
-    from segway_env import SegwayParams
-    from segway_env.dynamics import rk4_step, segway_rhs
-
-    _check_positive_int("repeats", repeats)
-    params = SegwayParams()
-    x = np.array([0.1, 0.0, 0.05, 0.0])
-
-    def per_call(fn: Callable[[], object], n: int) -> float:
-        fn()
-        start = time.perf_counter()
-        for _ in range(n):
-            fn()
-        return (time.perf_counter() - start) / n * 1e6
-
-    rhs = per_call(lambda: segway_rhs(0.0, x, (10.0, 0.0), params), repeats)
-    rk4 = per_call(lambda: rk4_step(x, (10.0, 0.0), 0.01, params), repeats)
-    rng = np.random.default_rng(seed)
-    batch: dict[int, float] = {}
-    for n in sizes:
-        xs = rng.uniform(-0.05, 0.05, size=(n, 4))
-        us = np.zeros((n, 2))
-        masses = {"m": rng.uniform(60.0, 140.0, size=n)}
-        batch[n] = per_call(functools.partial(rk4_step, xs, us, 0.01, masses), max(10, repeats // 20))
-    return PhysicsResult(rhs, rk4, batch)
 
 
 # ---------------------------------------------------------------------- PPO throughput
