@@ -7,8 +7,8 @@ Example::
 The run directory receives ``model.zip`` (+ ``vecnormalize.pkl``), ``run.json`` (algo, env id,
 seed, steps, wall time, commit, command line, package versions), ``config.yaml`` (the effective
 configuration), ``env_spec.json``, ``checkpoints/``, ``monitor/`` (episode returns), ``tb/``
-(TensorBoard) and ``training_curve.png``. Ctrl-C saves a checkpoint before exiting; ``--resume``
-continues from the newest checkpoint with its step count.
+(TensorBoard) and ``training_curve.png``. Ctrl-C or SIGTERM saves a checkpoint before exiting
+(exit code 130); ``--resume`` continues from the newest checkpoint with its step count.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import argparse
 import json
 import re
 import shlex
+import signal
 import sys
 import time
 from pathlib import Path
@@ -46,6 +47,10 @@ def _policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     return kwargs
 
 
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def latest_checkpoint(directory: Path) -> tuple[Path, int] | None:
     """The newest ``checkpoints/model_<steps>_steps.zip`` of a run and its step count, if any."""
     found = [
@@ -59,7 +64,8 @@ def latest_checkpoint(directory: Path) -> tuple[Path, int] | None:
     return path, steps
 
 
-def _make_venv(cfg: TrainConfig, seed: int, out: Path, vecnormalize: Path | None) -> Any:
+def _make_venv(cfg: TrainConfig, seed: int, out: Path, vecnormalize: Path | None, start_step: int = 0) -> Any:
+    """The training envs; each (re)start logs its episodes to ``monitor/<start_step>/`` (Monitor overwrites)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -71,7 +77,7 @@ def _make_venv(cfg: TrainConfig, seed: int, out: Path, vecnormalize: Path | None
         n_envs=cfg.n_envs,
         seed=seed,
         env_kwargs=cfg.env_kwargs,
-        monitor_dir=str(out / "monitor"),
+        monitor_dir=str(out / "monitor" / f"{start_step:010d}"),
         wrapper_class=HistoryObservation if cfg.history else None,  # type: ignore[arg-type]
         wrapper_kwargs={"k": cfg.history} if cfg.history else None,
     )
@@ -162,7 +168,7 @@ def train(
     if checkpoint is not None:
         model_path, done_steps = checkpoint
         vn = model_path.with_name(f"vecnormalize_{done_steps}_steps.pkl")
-        venv = _make_venv(cfg, seed + done_steps, out, vn if vn.exists() else None)
+        venv = _make_venv(cfg, seed + done_steps, out, vn if vn.exists() else None, start_step=done_steps)
         model = algo_cls.load(model_path, env=venv, device="cpu", tensorboard_log=str(out / "tb"))
         buffer = out / "checkpoints" / "replay_buffer.pkl"
         if hasattr(model, "load_replay_buffer") and buffer.exists():
@@ -187,6 +193,8 @@ def train(
     interrupted = False
     if remaining > 0:
         cb = CallbackList([_Checkpoints.make(cfg.checkpoint_freq, out), *(callbacks or [])])
+        # SIGTERM (what schedulers and `kill` send) is handled like Ctrl-C: checkpoint, then exit.
+        previous_handler = signal.signal(signal.SIGTERM, _raise_interrupt)
         try:
             model.learn(
                 remaining,
@@ -197,6 +205,8 @@ def train(
             )
         except KeyboardInterrupt:
             interrupted = True
+        finally:
+            signal.signal(signal.SIGTERM, previous_handler)
     wall = time.perf_counter() - started
     if interrupted:
         path = save_checkpoint(model, out)

@@ -12,18 +12,28 @@ __all__ = ["monitor_returns", "plot_training_curve"]
 
 
 def monitor_returns(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(cumulative env steps, episode return) over all ``monitor/*.monitor.csv`` files, in time order."""
-    rows: list[tuple[float, float, int]] = []
-    for path in sorted((run_dir / "monitor").glob("*.monitor.csv")):
-        with path.open() as fh:
-            next(fh, None)  # the JSON header line of SB3's Monitor
-            for row in csv.DictReader(fh):
-                rows.append((float(row["t"]), float(row["r"]), int(row["l"])))
-    rows.sort()
-    if not rows:
+    """(env steps at episode end, episode return) over the run's segments ``monitor/<start_step>/``.
+
+    Within a segment episodes are ordered by wall time and their steps counted from the segment's
+    start step (a resumed run starts a new segment); episodes cut short by a resume are not logged.
+    """
+    all_steps: list[np.ndarray] = []
+    all_returns: list[np.ndarray] = []
+    for segment in (
+        sorted(p for p in (run_dir / "monitor").iterdir() if p.is_dir()) if (run_dir / "monitor").is_dir() else []
+    ):
+        rows: list[tuple[float, float, int]] = []
+        for path in sorted(segment.glob("*.monitor.csv")):
+            with path.open() as fh:
+                next(fh, None)  # the JSON header line of SB3's Monitor
+                rows.extend((float(r["t"]), float(r["r"]), int(r["l"])) for r in csv.DictReader(fh))
+        rows.sort()
+        if rows:
+            all_steps.append(int(segment.name) + np.cumsum([r[2] for r in rows]).astype(float))
+            all_returns.append(np.array([r[1] for r in rows]))
+    if not all_steps:
         return np.zeros(0), np.zeros(0)
-    lengths = np.array([r[2] for r in rows])
-    return np.cumsum(lengths).astype(float), np.array([r[1] for r in rows])
+    return np.concatenate(all_steps), np.concatenate(all_returns)
 
 
 def plot_training_curve(run_dir: Path) -> Path:

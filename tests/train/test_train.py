@@ -68,6 +68,12 @@ def test_resume_continues_the_step_count(tmp_path: Path) -> None:
     run = json.loads((tmp_path / "run.json").read_text())
     assert run["timesteps"] >= 512
     assert latest_checkpoint(tmp_path)[1] >= 512  # type: ignore[index]
+    # the curve keeps both segments: steps count on from the resumed checkpoint
+    from train.curve import monitor_returns
+
+    assert len([p for p in (tmp_path / "monitor").iterdir() if p.is_dir()]) == 2
+    steps, _ = monitor_returns(tmp_path)
+    assert steps.max() > ckpt[1] and steps.min() < ckpt[1]
 
 
 def test_resume_without_checkpoint_is_an_error(tmp_path: Path) -> None:
@@ -151,3 +157,31 @@ def test_parse_overrides() -> None:
     }
     with pytest.raises(ValueError, match="key=value"):
         parse_overrides(["oops"])
+
+
+def test_sigterm_saves_a_checkpoint(tmp_path: Path) -> None:
+    """`kill` (SIGTERM) during training leaves a checkpoint that --resume continues from."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "train.cli", "--algo", "ppo", "--timesteps", "1000000", "--n-envs", "2",
+           "--out", str(out), "--no-progress", "--eval-freq", "0",
+           "--hyperparams", "n_steps=64", "batch_size=64", "n_epochs=1"]  # fmt: skip
+    proc = subprocess.Popen(cmd, cwd=Path(__file__).resolve().parents[2], stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+
+    def episodes_logged() -> int:  # Monitor rows appear only once learn() runs
+        return sum(max(0, len(p.read_text().splitlines()) - 2) for p in (out / "monitor").rglob("*.csv"))
+
+    while episodes_logged() < 3:
+        assert time.monotonic() < deadline, "training did not start"
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "continue with --resume" in err
+    ckpt = latest_checkpoint(out)
+    assert ckpt is not None and 0 < ckpt[1] < 1_000_000

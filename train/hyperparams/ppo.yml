@@ -4,7 +4,7 @@
 # horizon). With gamma = 0.99 (a 1 s horizon) a 5e5-step run balanced but drove off the track on
 # every episode: the fall penalty several seconds ahead was discounted to nothing.
 Segway-v0:
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 1.5e6
   n_envs: 8
   policy: MlpPolicy
   normalize: true
@@ -20,13 +20,13 @@ Segway-v0:
   clip_range: 0.2
   max_grad_norm: 0.5
   eval_freq: 250000
-  checkpoint_freq: 250000
+  checkpoint_freq: 125000
 
 # The history-based agent facing the Kalman-observer LQR: PPO on the last 10 noisy measurements
 # and actions (100 ms). RecurrentPPO trained at ~85 steps/s on this 2-core machine (an LSTM
 # backward pass per minibatch), too slow for a 1e6-step budget; the MLP on a history runs at PPO speed.
 SegwayMeasured-v0:
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 1.5e6
   n_envs: 8
   policy: MlpPolicy
   history: 10
@@ -43,4 +43,4 @@ SegwayMeasured-v0:
   clip_range: 0.2
   max_grad_norm: 0.5
   eval_freq: 250000
-  checkpoint_freq: 250000
+  checkpoint_freq: 125000

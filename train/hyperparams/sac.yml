@@ -1,8 +1,9 @@
 # SAC hyperparameters keyed by env id (rl-zoo3 style). SAC costs about 30x more CPU per env step
-# than PPO here (one gradient step per env step), so the budget is in 1e5 steps, not 1e6.
+# than PPO here (one gradient step per env step): on this shared 2-core machine it ran at ~40
+# steps/s beside two PPO runs, so the budget is 6e4 steps.
 # gamma = 0.995 (a 2 s horizon, halfway to PPO's 0.999: off-policy targets are noisier at long horizons).
 Segway-v0:
-  n_timesteps: !!float 1.5e5
+  n_timesteps: !!float 6e4
   n_envs: 1
   policy: MlpPolicy
   normalize: true
@@ -17,5 +18,5 @@ Segway-v0:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
-  eval_freq: 25000
-  checkpoint_freq: 25000
+  eval_freq: 20000
+  checkpoint_freq: 10000
