@@ -74,7 +74,7 @@ class MRACAgent(ClassicalAgent):
                                                             sine, 40 kg             3 / 4 / 5 periods
     ==========================  =========================  =====================  ==================
     5·10³ (Table 2)             5.33 / 2.87 / 3.82 s        14 cm                   up / up / up
-    5·10⁴ (default)             4.33 / 2.86 / 3.16 s        7 cm                    up / up / falls
+    5·10⁴ (default)             4.33 / 2.86 / 3.16 s        7 cm                    up / up / up
     5·10⁵                       2.83 / 2.86 / 2.89 s        0.3 cm                  falls / falls / falls
     LQRAgent (no adaptation)    5.74 / 2.87 / 4.16 s        —                       up / up / up
     ==========================  =========================  =====================  ==================
@@ -106,6 +106,17 @@ class MRACAgent(ClassicalAgent):
       ``‖θ̂ − θ̂(0)‖ ≤ projection_radius · max(‖θ̂(0)‖, 1)`` (Lavretsky & Wise, *Robust and
       Adaptive Control*, 2013, §11.4; a discrete-time radial projection).
 
+    Actuator saturation (option ``force_limit``)
+    --------------------------------------------
+    When the commanded force exceeds what the actuator gives, the plant falls behind the
+    reference model for a reason no gain can fix, and the laws wind the gains up. The reference
+    model is therefore *hedged* (pseudo-control hedging, Johnson & Calise 2000; Lavretsky & Wise
+    2013, §12): it is advanced with the force shortfall ``clip(u) − u`` as an extra input through
+    ``B``, so saturation does not show up in ``e``. The clip is at ``max_force`` (the env's own)
+    unless the agent is told a lower actuator limit ``force_limit`` N. Measured with the env's
+    ``force_limit=175``, seeds 0–5: without being told, seed 0 falls; told ``force_limit=175.0``,
+    none does.
+
     Linear view
     -----------
     :meth:`as_statespace` returns the controller **frozen at its initial gains**,
@@ -118,8 +129,8 @@ class MRACAgent(ClassicalAgent):
     1 m step from rest: 2 % settling time 2.86 s at the nominal rider, 2.78–4.33 s across
     40–160 kg (the frozen LQR: 2.87–5.74 s), steady-state error below 2 mm; never falls for
     40–160 kg on steps or on the 1 m, 1 rad/s sine. Known failure: with the actuator saturated at
-    175 N the adaptation winds up and one seed in three falls where the LQR does not (the agent
-    cannot see the applied force). Over 60 s of noisy sensors the gains stay within 2 % of the
+    175 N and the agent not told so, the adaptation winds up and the rider falls where the
+    LQR does not (seed 0 of seeds 0–5; the agent cannot see the applied force; see ``force_limit``). Over 60 s of noisy sensors the gains stay within 2 % of the
     design without modification and return to within 1 % with σ-modification.
 
     Parameters
@@ -142,6 +153,8 @@ class MRACAgent(ClassicalAgent):
         Learning rate of the neural weights.
     seed : int
         Seed of the fixed random hidden layer ``N`` (drawn once from ``numpy.random.default_rng``).
+    force_limit : float, optional
+        Actuator limit the reference model is hedged against, N (default ``max_force``).
     """
 
     env_id: ClassVar[str] = "Segway-v0"
@@ -164,6 +177,7 @@ class MRACAgent(ClassicalAgent):
         hidden_units: int = 0,
         gamma_w: float = 5e4,
         seed: int = 0,
+        force_limit: float | None = None,
     ) -> None:
         super().__init__(max_force=max_force, dt=dt)
         self.params = check_params(params)
@@ -182,6 +196,12 @@ class MRACAgent(ClassicalAgent):
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
             raise TypeError(f"seed must be an integer, got {seed!r}")
 
+        #: Actuator limit the reference model is hedged against, N (``max_force`` unless told a lower one).
+        self.force_limit = (
+            self.max_force
+            if force_limit is None
+            else min(check_positive("force_limit", force_limit, "N"), self.max_force)
+        )
         Q = self.weights.state_matrix
         R = self.weights.input_matrix(self.max_force)
         self.A, self.B = linearize(self.params)
@@ -201,6 +221,8 @@ class MRACAgent(ClassicalAgent):
         self._PB = (self.P @ self.B)[:, 0]
         ref = control.c2d(control.ss(self.Am, self.Bm, np.eye(4), np.zeros((4, 1))), self.dt, method="zoh")
         self._Amd, self._Bmd = np.asarray(ref.A), np.asarray(ref.B)[:, 0]
+        hedge = control.c2d(control.ss(self.Am, self.B, np.eye(4), np.zeros((4, 1))), self.dt, method="zoh")
+        self._Bhd = np.asarray(hedge.B)[:, 0]
         #: Initial (matching) gains: ``K̂_x(0) = −Kᵀ`` (4,), ``K̂_r(0) = K_1``.
         self.kx0: FloatArray = -self.K[0].copy()
         self.kr0 = float(self.K[0, 0])
@@ -251,6 +273,9 @@ class MRACAgent(ClassicalAgent):
                 w = self._project(w, np.zeros((1, self.hidden_units)), 0.1 * self.max_force)
         force = np.sum(kx * s, axis=1) + kr[:, 0] * r[:, 0] - np.sum(w * phi, axis=1)
         s_m_next = s_m @ self._Amd.T + r * self._Bmd[None, :]
+        # Pseudo-control hedging: the reference model is told the force the actuator could not give.
+        shortfall = np.clip(force, -self.force_limit, self.force_limit) - force
+        s_m_next = s_m_next + shortfall[:, None] * self._Bhd[None, :]
         return force / self.max_force, (s_m_next, kx, kr, w)
 
     def as_statespace(self) -> Any:

@@ -151,6 +151,8 @@ def test_mrac_refuses_bad_options() -> None:
         MRACAgent(hidden_units=-2)
     with pytest.raises(ValueError, match="sigma must be finite and >= 0"):
         MRACAgent(sigma=-0.1)
+    with pytest.raises(ValueError, match="force_limit must be finite and > 0"):
+        MRACAgent(force_limit=-5.0)
 
 
 def test_unstable_designs_are_refused() -> None:

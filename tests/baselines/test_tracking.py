@@ -91,7 +91,7 @@ def test_mrac_adaptation_narrows_the_mass_spread() -> None:
 
 @pytest.mark.parametrize(
     ("delay", "expected_falls"),
-    [(4, {"MRAC Γ=5e5"}), (5, {"MRAC", "MRAC Γ=5e5", "PID"})],
+    [(4, {"MRAC Γ=5e5"}), (5, {"MRAC Γ=5e5", "PID"})],
 )
 def test_actuation_delay_record(delay: int, expected_falls: set[str]) -> None:
     """Which agents drop the nominal rider on a 1 m step when the force acts ``delay`` periods late."""
@@ -197,6 +197,18 @@ def test_mrac_gains_stay_bounded_over_long_noisy_runs(rider_mass: float) -> None
     assert drift["sigma"][-1] < 0.01 and drift["sigma"][-1] < 0.5 * drift["none"][-1]
     assert drift["none"].max() < 0.1 and drift["sigma"].max() < 0.1
     assert drift["projection"].max() <= 0.05 + 1e-12
+
+
+def test_mrac_saturation_record_and_hedging() -> None:
+    """Actuator saturated at 175 N, 1 m step, seeds 0–5: the unhedged MRAC drops seed 0, the hedged one none."""
+
+    def falls(agent: Any) -> list[int]:
+        env = gym.make("Segway-v0", rider_mass_range=None, force_limit=175.0)
+        return [s for s in range(6) if rollout(agent, env, seed=s, options={"reference": "step"}).fell]
+
+    assert falls(LQRAgent()) == []
+    assert falls(MRACAgent()) == [0]
+    assert falls(MRACAgent(force_limit=175.0)) == []
 
 
 def test_mrac_neural_element_adapts_and_stays_bounded() -> None:
