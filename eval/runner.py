@@ -1,8 +1,10 @@
 """Run an agent on a scenario: every episode in lockstep, one batched ``predict`` per control period.
 
-One :class:`segway_env.SegwayEnv` per episode is built with ``gym.make`` (so the registered id,
-its version and its time limit are what is scored), reset with the episode's own seed and options,
-and all are stepped together: the agent sees the stacked observations ``(n_episodes, obs_dim)``
+Episodes that share an env configuration run as rows of the registered native vector env
+(``gym.make_vec(id, vectorization_mode="vector_entry_point")``, bit-identical to the single env),
+others (backends without one) as one :class:`segway_env.SegwayEnv` each built with ``gym.make``;
+either way the registered id, its version and its time limit are what is scored, every episode is
+reset with its own seed and options, and all are stepped together: the agent sees the stacked observations ``(n_episodes, obs_dim)``
 with ``episode_start`` true on the first period only. A finished episode's row keeps its last
 observation and its actions are ignored, so stateful agents keep their per-row memory aligned.
 Actions are requested with ``deterministic=True``.
@@ -17,12 +19,17 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from numpy.typing import NDArray
 
 import segway_env
 from eval.metrics import Trajectory, episode_metrics
 from eval.registry import ENV_IDS, agent_env_id, agent_name
 from eval.scenarios import SINE_FIT_START, EpisodeSpec, Scenario
 from segway_env import SineReference, StepReference
+
+FloatArray = NDArray[np.float64]
+ObsArray = NDArray[np.float32]
+BoolArray = NDArray[np.bool_]
 
 __all__ = ["EpisodeResult", "ScenarioNotApplicable", "ScenarioRun", "make_env", "run_scenario"]
 
@@ -84,12 +91,106 @@ def _reference_kind(ref: object) -> tuple[tuple[float, float] | None, tuple[floa
     return step, sine
 
 
+#: What one control period of one episode records: time s, state, reference m, force N, cost rate 1/s.
+_Record = tuple[float, FloatArray, float, float, float]
+_COST_KEYS = ("position", "velocity", "tilt", "tilt_rate", "effort")
+
+
+class _SingleEnvs:
+    """Episodes stepped one :class:`segway_env.SegwayEnv` each (any backend)."""
+
+    def __init__(self, env_id: str, scenario: Scenario, specs: Sequence[EpisodeSpec]) -> None:
+        self.specs = list(specs)
+        self.envs = [make_env(env_id, scenario, spec) for spec in self.specs]
+
+    def reset(self) -> tuple[ObsArray, list[tuple[float, FloatArray, float]]]:
+        out = [env.reset(seed=s.seed, options=s.reset_options()) for env, s in zip(self.envs, self.specs, strict=True)]
+        return np.stack([o for o, _ in out]), [(i["time"], i["state"], i["reference"]) for _, i in out]
+
+    def step(self, actions: ObsArray, active: BoolArray) -> list[tuple[int, ObsArray, bool, bool, _Record]]:
+        done = []
+        for j in np.flatnonzero(active):
+            o, _, terminated, truncated, info = self.envs[j].step(actions[j])
+            rec = (info["time"], info["state"], info["reference"], info["force"], math.fsum(info["cost"].values()))
+            done.append((int(j), o, bool(terminated), bool(truncated), rec))
+        return done
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
+
+
+class _VectorEnv:
+    """Episodes of one env configuration stepped as rows of the native :class:`segway_env.vector.SegwayVectorEnv`.
+
+    Row ``i`` is reset with its own seed and options (``reset_rows``) and reproduces the single env
+    bit for bit (``tests/segway_env/test_vector.py``; ``tests/eval`` checks the metrics agree).
+    Rows that finished are stepped with a zero action and ignored (the env autoresets them).
+    """
+
+    def __init__(self, env_id: str, scenario: Scenario, specs: Sequence[EpisodeSpec]) -> None:
+        self.specs = list(specs)
+        steps = round(scenario.duration / segway_env.DT)
+        kwargs = scenario.env_config(ENV_IDS[env_id], self.specs[0])  # type: ignore[arg-type]
+        self.env: Any = gym.make_vec(
+            scenario.env_id_for(env_id),
+            num_envs=len(self.specs),
+            vectorization_mode="vector_entry_point",
+            max_episode_steps=steps,
+            rider_mass_range=None,
+            **kwargs,
+        )
+
+    def reset(self) -> tuple[ObsArray, list[tuple[float, FloatArray, float]]]:
+        rows = np.arange(len(self.specs))
+        obs, info = self.env.unwrapped.reset_rows(
+            rows, [s.seed for s in self.specs], [s.reset_options() for s in self.specs]
+        )
+        return obs, [(float(info["time"][j]), info["state"][j].copy(), float(info["reference"][j])) for j in rows]
+
+    def step(self, actions: ObsArray, active: BoolArray) -> list[tuple[int, ObsArray, bool, bool, _Record]]:
+        act = np.where(active[:, None], actions, np.float32(0.0)).astype(np.float32)
+        obs, _, terminated, truncated, info = self.env.step(act)
+        cost = info["cost"]
+        done = []
+        for j in np.flatnonzero(active):
+            rec = (
+                float(info["time"][j]),
+                info["state"][j].copy(),
+                float(info["reference"][j]),
+                float(info["force"][j]),
+                math.fsum(float(cost[k][j]) for k in _COST_KEYS),
+            )
+            done.append((int(j), obs[j], bool(terminated[j]), bool(truncated[j]), rec))
+        return done
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def _groups(
+    env_id: str, scenario: Scenario, specs: Sequence[EpisodeSpec], vectorize: bool
+) -> list[tuple[list[int], _SingleEnvs | _VectorEnv]]:
+    """Episodes grouped by env configuration; a group runs on the vector env where the backend has one."""
+    observe = ENV_IDS[env_id]
+    run_id = scenario.env_id_for(env_id)
+    vector = vectorize and gym.spec(run_id).vector_entry_point is not None
+    if not vector:
+        return [(list(range(len(specs))), _SingleEnvs(env_id, scenario, specs))]
+    keyed: dict[str, list[int]] = {}
+    for i, spec in enumerate(specs):
+        key = repr(sorted(scenario.env_config(observe, spec).items()))  # type: ignore[arg-type]
+        keyed.setdefault(key, []).append(i)
+    return [(idx, _VectorEnv(env_id, scenario, [specs[i] for i in idx])) for idx in keyed.values()]
+
+
 def run_scenario(
     agent: Any,
     scenario: Scenario,
     *,
     episodes: Sequence[EpisodeSpec] | None = None,
     progress: Callable[[int], None] | None = None,
+    vectorize: bool = True,
 ) -> ScenarioRun:
     """Run ``agent`` on every episode of ``scenario`` (or on ``episodes``), batched; return the scored run.
 
@@ -103,6 +204,9 @@ def run_scenario(
         A subset of the scenario's episodes (default: all of them).
     progress : callable, optional
         Called with the number of env steps taken after each control period.
+    vectorize : bool
+        Step episodes that share an env configuration as rows of the native vector env (where the
+        backend registers one); ``False`` uses one single env per episode. Results are identical.
 
     Raises
     ------
@@ -122,14 +226,20 @@ def run_scenario(
     n = len(specs)
     if n == 0:
         raise ValueError("run_scenario needs at least one episode")
-    envs = [make_env(env_id, scenario, spec) for spec in specs]
     planned = round(scenario.duration / segway_env.DT)
+    groups = _groups(env_id, scenario, specs, vectorize)
     try:
-        first = [env.reset(seed=spec.seed, options=spec.reset_options()) for env, spec in zip(envs, specs, strict=True)]
-        obs = np.stack([o for o, _ in first]).astype(np.float32)
-        rec: list[dict[str, list[Any]]] = [
-            {"t": [i["time"]], "s": [i["state"]], "r": [i["reference"]], "f": [], "c": []} for _, i in first
-        ]
+        obs: ObsArray | None = None
+        rec: list[dict[str, list[Any]]] = [{} for _ in range(n)]
+        for idx, group in groups:
+            o, firsts = group.reset()
+            if obs is None:
+                obs = np.zeros((n, o.shape[1]), dtype=np.float32)
+            obs[idx] = o
+            for i, (t0, s0, r0) in zip(idx, firsts, strict=True):
+                rec[i] = {"t": [t0], "s": [s0], "r": [r0], "f": [], "c": []}
+        if obs is None:  # pragma: no cover - n >= 1 gives at least one group
+            raise RuntimeError("no episode was reset")
         fell = [False] * n
         active = np.ones(n, dtype=bool)
         episode_start = np.ones(n, dtype=bool)
@@ -144,26 +254,30 @@ def run_scenario(
                     f"agent {agent_name(agent)!r} returned actions of shape {np.shape(action)} for {n} observations; "
                     f"predict must return ({n}, 1)"
                 )
+            if not np.all(np.isfinite(act[active])):
+                raise ValueError(f"agent {agent_name(agent)!r} returned non-finite actions {act[active].ravel()}")
             episode_start = np.zeros(n, dtype=bool)
             stepped = 0
-            for i in np.flatnonzero(active):
-                o, _, terminated, truncated, info = envs[i].step(act[i])
-                obs[i] = o
-                r = rec[i]
-                r["t"].append(info["time"])
-                r["s"].append(info["state"])
-                r["r"].append(info["reference"])
-                r["f"].append(info["force"])
-                r["c"].append(math.fsum(info["cost"].values()))
-                stepped += 1
-                if terminated or truncated:
-                    active[i] = False
-                    fell[i] = bool(terminated)
+            for idx, group in groups:
+                ix = np.asarray(idx)
+                for j, o, terminated, truncated, (t_k, s_k, r_k, f_k, c_k) in group.step(act[ix], active[ix]):
+                    i = idx[j]
+                    obs[i] = o
+                    rr = rec[i]
+                    rr["t"].append(t_k)
+                    rr["s"].append(s_k)
+                    rr["r"].append(r_k)
+                    rr["f"].append(f_k)
+                    rr["c"].append(c_k)
+                    stepped += 1
+                    if terminated or truncated:
+                        active[i] = False
+                        fell[i] = terminated
             if progress is not None:
                 progress(stepped)
     finally:
-        for env in envs:
-            env.close()
+        for _, group in groups:
+            group.close()
 
     results = []
     fit_start = min(SINE_FIT_START, scenario.duration / 2)

@@ -121,3 +121,24 @@ def test_scenario_data_is_validated() -> None:
     more = scenario_with_episodes(s, 3)
     assert [e.seed for e in more.episodes] == [s.episodes[0].seed + i for i in range(3)]
     assert more.version == s.version
+
+
+@pytest.mark.parametrize("name", ["push", "noise", "mass-step", "delay"])
+def test_vector_env_rows_equal_single_envs(name: str) -> None:
+    # Random pushes, sensor noise, a per-episode mass step (two env configurations), a delay line.
+    scen = _short(name, 2, duration=3.0)
+    for agent in (GainAgent(), ConstantAgent(0.0, env_id="SegwayMeasured-v0")):
+        fast = run_scenario(agent, scen)
+        slow = run_scenario(agent, scen, vectorize=False)
+        for a, b in zip(fast.episodes, slow.episodes, strict=True):
+            np.testing.assert_array_equal(a.trajectory.state, b.trajectory.state)
+            np.testing.assert_array_equal(a.trajectory.cost_rate, b.trajectory.cost_rate)
+            assert a.metrics == b.metrics or all(
+                x == y or (isinstance(x, float) and np.isnan(x) and np.isnan(y))
+                for x, y in zip(a.metrics.values(), b.metrics.values(), strict=True)
+            )
+
+
+def test_non_finite_actions_are_a_clear_error() -> None:
+    with pytest.raises(ValueError, match="non-finite actions"):
+        run_scenario(ConstantAgent(float("nan")), _short("step", 1))
