@@ -219,8 +219,11 @@ pushes, mass_step, horizon
         self._mass_stepped = np.zeros(n, dtype=np.bool_)
         self._references: list[Reference | None] = [None] * n
         self._schedules: list[PushSchedule | None] = [None] * n
+        # r(t_k) and ṙ(t_k) of every row's episode ([row, k]), and both at each row's current k.
         self._ref_r = np.zeros((n, len(self._times)))
         self._ref_rd = np.zeros((n, len(self._times)))
+        self._r_now = np.zeros(n)
+        self._rd_now = np.zeros(n)
         self._rows = np.arange(n)
         self._row_offsets = self._rows * len(self._times)
         self._ref_filled = np.zeros(n, dtype=np.int64)
@@ -307,6 +310,7 @@ pushes, mass_step, horizon
         obs = self._observe(rows, z)
         self._obs[rows] = obs
         r, rd = self._ref_r[rows, 0], self._ref_rd[rows, 0]
+        self._r_now[rows], self._rd_now[rows] = r, rd
         cost = self.weights.terms(self._states[rows], r, rd, 0.0)
         info = self._info_rows(rows, self._k[rows], r, rd, np.zeros(len(rows)), np.zeros(len(rows)), cost)
         return self._obs.copy(), info
@@ -353,13 +357,14 @@ pushes, mass_step, horizon
         push = self._pushes(active, t0)
 
         self._ensure_reference(needed)
-        r0, rd0 = self._reference_at(k)
+        r0, rd0 = self._r_now, self._rd_now
         cost = self.weights.terms(self._states, r0, rd0, force / self.max_force)
         reward: FloatArray = -self.dt * np.asarray(sum(cost.values()), dtype=np.float64)
 
         with np.errstate(all="ignore"):  # rows being reset may hold a stale terminal state
             new = rk4_step(self._states, np.stack([force, push], axis=1), self.dt, self._params_map, self.substeps)
-        finite = np.isfinite(new).all(axis=1)
+        # column by column: np.isfinite(new).all(axis=1) costs ten times more on (n, 4)
+        finite = np.isfinite(new[:, 0]) & np.isfinite(new[:, 1]) & np.isfinite(new[:, 2]) & np.isfinite(new[:, 3])
         terminated = ~finite | (np.abs(new[:, 2]) > self.fall_angle) | (np.abs(new[:, 0]) > self.track_limit)
         if any_reset:
             terminated &= active
@@ -379,7 +384,8 @@ pushes, mass_step, horizon
         else:
             truncated = np.zeros(n, dtype=np.bool_)
 
-        r1, rd1 = self._reference_at(k)
+        flat = self._row_offsets + k
+        r1, rd1 = np.take(self._ref_r, flat), np.take(self._ref_rd, flat)
         if any_reset:
             rows = np.flatnonzero(active)
             self._obs[rows] = self._observe(rows, self._step_noise(rows), r1[rows], rd1[rows])
@@ -412,6 +418,7 @@ pushes, mass_step, horizon
             for key in _COST_KEYS:
                 cost[key] = np.where(resetting, 0.0, cost[key])
                 cost[key][rr] = reset_cost[key]
+        self._r_now, self._rd_now = r1, rd1
         info = self._info_rows(self._rows, self._k, r1, rd1, info_force, info_push, cost)
         if final is not None:
             self._add_final(info, final)
@@ -520,11 +527,11 @@ pushes, mass_step, horizon
             meas = meas + z * self.sensor_noise_std
         if r is None or rd is None:
             r, rd = self._ref_r[rows, 0], self._ref_rd[rows, 0]
-        obs64 = np.empty((len(rows), self._meas_dim + 2))
-        obs64[:, : self._meas_dim] = meas
-        obs64[:, self._meas_dim] = r
-        obs64[:, self._meas_dim + 1] = rd
-        obs = obs64.astype(np.float32)
+        # float64 -> float32 on assignment rounds exactly as the single env's np.array(..., float32)
+        obs = np.empty((len(rows), self._meas_dim + 2), dtype=np.float32)
+        obs[:, : self._meas_dim] = meas
+        obs[:, self._meas_dim] = r
+        obs[:, self._meas_dim + 1] = rd
         np.maximum(obs, -self._obs_high, out=obs)
         np.minimum(obs, self._obs_high, out=obs)
         return obs
@@ -552,11 +559,6 @@ pushes, mass_step, horizon
         self._ref_r[i, start:stop] = r
         self._ref_rd[i, start:stop] = rd
         self._ref_filled[i] = stop
-
-    def _reference_at(self, k: NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
-        """``r`` and ``ṙ`` of every row at its step index ``k`` (a flat gather: cheaper than 2-D fancy indexing)."""
-        flat = self._row_offsets + k
-        return np.take(self._ref_r, flat), np.take(self._ref_rd, flat)
 
     def _ensure_reference(self, needed: NDArray[np.int64]) -> None:
         short = np.flatnonzero(needed >= self._ref_filled)
