@@ -33,9 +33,11 @@ Scenarios (version 1 each)
                 (``SegwayWheeled-v0``, ``terrain="rough"``).
 ==============  ==========================================================================
 
-Seeds are ``SEED_BASE[name] + 100 c + i`` for the ``i``-th episode of condition ``c`` (at most
-100 seeds per condition, so no two scenarios share a seed except ``rigid-body``, which replays
-``step`` on purpose); changing any number of a scenario is a new ``version``.
+Seeds are ``SEED_BASE[name] + i`` for the ``i``-th episode of *every* condition: common random
+numbers, so the conditions of a scenario (rider masses, frequencies, tilts) start from the same
+seeded initial states and a mass-sweep curve shows the mass, not the luck of the draw. No two
+scenarios share a seed except ``rigid-body``, which replays ``step`` on purpose. Changing any
+number of a scenario is a new ``version``.
 """
 
 from __future__ import annotations
@@ -269,13 +271,13 @@ def _fmt(v: float) -> str:
 
 
 def _repeat(name: str, n: int, conditions: Sequence[tuple[str, dict[str, Any]]]) -> tuple[EpisodeSpec, ...]:
-    """``n`` seeded episodes per condition: seed ``SEED_BASE[name] + 100 c + i`` for episode ``i`` of condition ``c``."""
-    if n > 100:
-        raise ValueError(f"at most 100 episodes per condition (the seed stride), got {n}")
+    """``n`` seeded episodes per condition: episode ``i`` of every condition has seed ``SEED_BASE[name] + i``."""
+    if n > 1000:
+        raise ValueError(f"at most 1000 episodes per condition (the seed spacing of SEED_BASE), got {n}")
     out = []
-    for c, (label, kw) in enumerate(conditions):
+    for label, kw in conditions:
         for i in range(n):
-            out.append(EpisodeSpec(seed=SEED_BASE[name] + 100 * c + i, condition=label, **kw))
+            out.append(EpisodeSpec(seed=SEED_BASE[name] + i, condition=label, **kw))
     return tuple(out)
 
 
