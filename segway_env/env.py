@@ -131,6 +131,12 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
     :class:`segway_env.RandomPushes`), ``sensor_noise_std``, ``actuation_delay`` (control periods),
     ``force_limit`` (actuator saturation, N), ``mass_step`` (:class:`segway_env.MassStep`).
 
+    ## Vectorized environment
+
+    ``gym.make_vec("Segway-v0", num_envs=n)`` builds :class:`segway_env.vector.SegwayVectorEnv`,
+    which steps all ``n`` rows in one batch (next-step autoreset); row ``i`` reproduces this env
+    reset with ``seed + i`` bit for bit. :class:`segway_env.sb3.SegwaySB3VecEnv` serves it to SB3.
+
     ## Version History
 
     - v0: initial release.
