@@ -360,7 +360,7 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         in a thousand): the vector env's rows then get the very same bits.
         """
         terms = self.weights.terms(self._state[None, :], r, r_dot, action)
-        return {key: float(np.reshape(value, -1)[0]) for key, value in terms.items()}
+        return {key: np.asarray(value).item() for key, value in terms.items()}
 
     def _fill_reference(self, needed: int) -> None:
         """Evaluate the episode's reference on the time grid so that step index ``needed`` is covered."""
