@@ -245,3 +245,18 @@ def test_registration_serves_the_vector_env() -> None:
     assert envs.unwrapped.max_force == 400.0  # type: ignore[attr-defined]
     assert envs.unwrapped.max_episode_steps == segway_env.MAX_EPISODE_STEPS  # type: ignore[attr-defined]
     assert envs.unwrapped.observe == "measured"  # type: ignore[attr-defined]
+
+
+def test_segway_env_works_without_stable_baselines3() -> None:
+    """The vector env needs no SB3; the adapter names the extra to install."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.modules['stable_baselines3'] = None\n"
+        "import gymnasium as gym, segway_env\n"
+        "gym.make_vec('Segway-v0', num_envs=2).reset(seed=0)\n"
+        "try:\n    import segway_env.sb3\nexcept ImportError as exc:\n    print(exc)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    assert 'pip install "segway-gym[train]"' in out.stdout
