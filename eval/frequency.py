@@ -18,6 +18,9 @@ exactly as ``(A, B_r + A B_ṙ, C, D_r + C B_ṙ)`` in continuous time. In discr
 backward difference ``ṙ_k = (r_k − r_{k−1})/dt``, i.e. ``T = T_r + T_ṙ (z − 1)/(dt z)``, which
 matches ``jω`` within 1 % below 6 rad/s at ``dt = 0.01`` s.
 
+``T_x`` is the paper's Eq. 56 ``G(s)`` for the cart (with the agent's own controller in place of
+``A_m = A − BK``, ``B_m = B K_r``) and ``‖T‖∞`` its Eq. 57 norm. Eq. 57's claim ``‖T‖∞ < 1``
+cannot hold for a loop with zero steady-state error (``|T_x(0)| = 1``) and is not assumed here.
 ``‖T‖∞`` is :func:`control.norm` (``method="scipy"``); the bandwidth is the first frequency at which
 ``|T_x|`` falls 3 dB below its DC gain (read off a 600-point log grid and interpolated). An
 unstable closed loop (an extreme mass) is reported as ``stable: false`` with no norm, bandwidth or
