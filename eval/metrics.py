@@ -290,17 +290,15 @@ def aggregate(values: Sequence[float] | FloatArray, indices: NDArray[np.intp] | 
 
 
 def summarize(rows: Sequence[Mapping[str, float | bool]], indices: NDArray[np.intp] | None) -> dict[str, object]:
-    """Aggregates of every metric over a scenario's episodes: ``J`` in full, the others mean and worst."""
+    """:func:`aggregate` of every metric over a scenario's episodes, plus the episode count and fall rate.
+
+    "Worst" is the largest value: every metric is lower-is-better except the sine fits
+    (``amplitude_ratio``, ``phase_lag``, ``tilt_gain``), whose largest value is reported as is.
+    Episodes where a metric is undefined (NaN) are left out of its aggregate (``n`` counts the rest,
+    and the bootstrap interval is only given when no episode was left out).
+    """
     out: dict[str, object] = {"episodes": len(rows), "fall_rate": float(np.mean([bool(r["fell"]) for r in rows]))}
-    out["J"] = aggregate([float(r["J"]) for r in rows], indices)
     for name in METRIC_NAMES:
-        if name in ("fell", "J"):
-            continue
-        vals = np.asarray([float(r[name]) for r in rows], dtype=np.float64)
-        fin = vals[np.isfinite(vals)]
-        out[name] = {
-            "mean": float(np.mean(fin)) if fin.size else math.nan,
-            "worst": float(np.max(np.abs(fin))) if fin.size else math.nan,
-            "n": int(fin.size),
-        }
+        if name != "fell":
+            out[name] = aggregate([float(r[name]) for r in rows], indices)
     return out

@@ -4,7 +4,7 @@
 "scenarios": {name: {...}}, "frequency": {...}}]}``. A scenario entry is either
 ``{"status": "n/a", "reason": str, "score": null, "score_ci": null}`` or ``{"status": "ok",
 "version", "score", "score_ci", "episodes", "fall_rate", "J": {mean, std, worst, cvar, ci_low,
-ci_high, n}, <metric>: {mean, worst, n} for every other metric of :data:`eval.metrics.METRIC_NAMES`,
+ci_high, n} and the same aggregate for every other metric of :data:`eval.metrics.METRIC_NAMES`,
 "conditions": {condition: {...}}, "episodes_detail": [per-episode rows with their seed]}``.
 Numbers that do not exist (a metric undefined for a scenario, an unstable loop's norm) are ``null``.
 """
@@ -48,7 +48,11 @@ _OK_SCENARIO: dict[str, Any] = {
             "properties": {k: _NUM for k in ("mean", "std", "worst", "cvar", "ci_low", "ci_high", "n")},
         },
         **{
-            m: {"type": "object", "required": ["mean", "worst", "n"], "properties": {"mean": _NUM, "worst": _NUM}}
+            m: {
+                "type": "object",
+                "required": ["mean", "std", "worst", "cvar", "ci_low", "ci_high", "n"],
+                "properties": {k: _NUM for k in ("mean", "std", "worst", "cvar", "ci_low", "ci_high", "n")},
+            }
             for m in _OTHER_METRICS
         },
         "conditions": {"type": "object", "additionalProperties": {"type": "object", "required": ["rider_mass", "J"]}},

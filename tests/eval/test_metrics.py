@@ -10,12 +10,14 @@ from eval_test_agents import ConstantAgent
 
 from eval.metrics import (
     FALL_COST_RATE,
+    METRIC_NAMES,
     Trajectory,
     aggregate,
     bootstrap_indices,
     episode_metrics,
     fit_sinusoid,
     step_metrics,
+    summarize,
 )
 from eval.runner import run_scenario
 from eval.scenarios import Scenario
@@ -119,3 +121,17 @@ def test_aggregate_worst_cvar_and_interval() -> None:
     assert a["std"] == pytest.approx(float(np.std(v, ddof=1)))
     nan = aggregate([math.nan, math.nan])
     assert nan["n"] == 0 and math.isnan(nan["mean"])
+
+
+def test_summarize_aggregates_every_metric_and_skips_undefined_values() -> None:
+    base = {name: 1.0 for name in METRIC_NAMES}
+    rows = [
+        {**base, "fell": False, "J": 1.0, "rise_time": 2.0},
+        {**base, "fell": True, "J": 3.0, "rise_time": math.nan},
+    ]
+    s = summarize(rows, bootstrap_indices(2, 100, np.random.default_rng(1)))
+    assert s["episodes"] == 2 and s["fall_rate"] == 0.5
+    j, rise = s["J"], s["rise_time"]
+    assert isinstance(j, dict) and isinstance(rise, dict)
+    assert j["mean"] == 2.0 and j["worst"] == 3.0 and j["ci_low"] <= 2.0 <= j["ci_high"]
+    assert rise["n"] == 1 and rise["mean"] == 2.0 and math.isnan(rise["ci_low"])
