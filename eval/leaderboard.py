@@ -556,7 +556,8 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
         conds = board.scenarios[scen.index("sine")].conditions
         out += [
             "",
-            "## Sinusoid tracking (scenario `sine`): amplitude ratio |x|/|r| and phase lag (deg)",
+            "## Sinusoid tracking (scenario `sine`): amplitude ratio |x|/|r| and phase lag (deg), "
+            'fitted over t ≥ 8 s ("fell": no seed of that frequency stayed up)',
             "",
             "| agent | " + " | ".join(conds) + " |",
             "|---|" + "---|" * len(conds),
@@ -565,7 +566,9 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
             e = r["scenarios"]["sine"]
             if e["status"] == "ok":
                 cells = [
-                    f"{_fmt(e['conditions'][c]['amplitude_ratio'])} / {_fmt(e['conditions'][c]['phase_lag'])}°"
+                    "fell"
+                    if e["conditions"][c]["amplitude_ratio"] is None
+                    else f"{_fmt(e['conditions'][c]['amplitude_ratio'])} / {_fmt(e['conditions'][c]['phase_lag'])}°"
                     for c in conds
                 ]
                 out.append(f"| {r['agent']} | " + " | ".join(cells) + " |")
