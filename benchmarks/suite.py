@@ -247,7 +247,7 @@ def _rk4_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
 
 def measure_vector(
     sizes: Sequence[int] = (1, 64, 1024, 4096),
-    env_steps: int = 60_000,
+    env_steps: int = 120_000,
     sync_env_steps: int = 3_000,
     rounds: int = 3,
     seed: int = 0,
@@ -257,7 +257,7 @@ def measure_vector(
     Also the row-steps/s of ``rk4_step`` alone on the same batch: what the physics allows.
 
     ``env_steps`` (``sync_env_steps`` for the much slower ``SyncVectorEnv``) env-steps per round
-    and contender, at least 10 batch steps. Random actions make a Segway rider fall within about
+    and contender, at least 30 batch steps. Random actions make a Segway rider fall within about
     0.3 s, so that row is dominated by resets (drawn per row from its own generator); the LQR
     row keeps every rider up for the whole 10 s episode.
     """
@@ -273,7 +273,7 @@ def measure_vector(
     )
     sps: dict[str, dict[int, float | None]] = {name: {} for name in names}
     for n in sizes:
-        steps = _steps_for(n, env_steps)
+        steps = _steps_for(n, env_steps, least=30)
         contenders = {
             names[0]: _cartpole_vector_runner(n, steps, seed),
             names[1]: _segway_vector_runner(n, steps, seed, "random"),

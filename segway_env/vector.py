@@ -455,7 +455,7 @@ pushes, mass_step, horizon
         for j, (i, seed, opts) in enumerate(zip(rows.tolist(), seeds, options, strict=True)):
             rng = self._rngs[i]
             if seed is not None or rng is None:
-                rng, _ = seeding.np_random(seed)
+                rng, _ = seeding.np_random(None if seed is None else int(seed))
                 self._rngs[i] = rng
                 self._noise_saved[i] = None
             elif self._chunked_noise:
