@@ -29,14 +29,14 @@ def _positive_int(text: str) -> int:
     return v
 
 
-def _print_summary(document: dict[str, Any], out: str) -> None:
+def _print_summary(document: dict[str, Any], out: str, plots: bool = True) -> None:
     rows = document["rows"]
     print(f"{'rank':>4}  {'agent':<16} {'env':<18} {'score':>7}  95 % CI")
     for i, r in enumerate(rows, 1):
         score = "n/a" if r["score"] is None else f"{r['score']:.3f}"
         ci = "" if r["score_ci"] is None else f"[{r['score_ci'][0]:.2f}, {r['score_ci'][1]:.2f}]"
         print(f"{i:>4}  {r['agent']:<16} {r['env_id']:<18} {score:>7}  {ci}")
-    print(f"wrote {out}/LEADERBOARD.md, leaderboard.csv, leaderboard.json and plots")
+    print(f"wrote {out}/LEADERBOARD.md, leaderboard.csv, leaderboard.json" + (" and the PNG plots" if plots else ""))
 
 
 def leaderboard_main(argv: Sequence[str] | None = None) -> int:
@@ -81,7 +81,7 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, TypeError, FileNotFoundError, ImportError) as exc:
         print(f"segway-leaderboard: error: {exc}", file=sys.stderr)
         return 2
-    _print_summary(board.document, args.out)
+    _print_summary(board.document, args.out, plots=not args.no_plots)
     print(f"wall time {board.wall_time:.1f} s")
     return 0
 
@@ -118,7 +118,7 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, TypeError, FileNotFoundError, ImportError) as exc:
         print(f"segway-eval: error: {exc}", file=sys.stderr)
         return 2
-    _print_summary(board.document, args.out)
+    _print_summary(board.document, args.out, plots=not args.no_plots)
     return 0
 
 

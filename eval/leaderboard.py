@@ -78,6 +78,10 @@ class Progress:
         self.done = min(self.total, max(self.done, done))
         self._draw(force=True)
 
+    def redraw(self) -> None:
+        """Draw the bar now (after a label change)."""
+        self._draw(force=True)
+
     def _draw(self, force: bool = False) -> None:
         if not self.enabled:
             return
@@ -352,7 +356,7 @@ def run_leaderboard(
                 bar.advance_to(done)
             if frequency:
                 bar.label = f"{res.name} / frequency analysis"
-                bar._draw(force=True)
+                bar.redraw()
                 try:
                     res.frequency = analyse_agent(agent)
                 except Exception as exc:
