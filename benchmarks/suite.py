@@ -249,7 +249,7 @@ def measure_vector(
     sizes: Sequence[int] = (1, 64, 1024, 4096),
     env_steps: int = 120_000,
     sync_env_steps: int = 3_000,
-    rounds: int = 3,
+    rounds: int = 5,
     seed: int = 0,
 ) -> VectorResult:
     """Env-steps/s of ``CartPoleVectorEnv``, ``SegwayVectorEnv`` (random and LQR actions), ``SyncVectorEnv``.
@@ -278,7 +278,7 @@ def measure_vector(
             names[0]: _cartpole_vector_runner(n, steps, seed),
             names[1]: _segway_vector_runner(n, steps, seed, "random"),
             names[2]: _segway_vector_runner(n, steps, seed, "lqr"),
-            names[3]: _sync_vector_runner(n, _steps_for(n, sync_env_steps, least=2), seed),
+            names[3]: _sync_vector_runner(n, _steps_for(n, sync_env_steps, least=1), seed),
             names[4]: _rk4_runner(n, steps, seed),
         }
         for name, rate in _median_of_rounds(rounds, contenders).items():

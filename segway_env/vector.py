@@ -302,7 +302,9 @@ pushes, mass_step, horizon
                 f"reset_rows needs one seed and one options entry per row, got {len(rows)} rows, "
                 f"{len(seeds)} seeds and {len(options)} options"
             )
-        if not self._started and len(np.unique(rows)) != self.num_envs:
+        if len(np.unique(rows)) != len(rows):
+            raise ValueError(f"rows must not repeat a row, got {rows.tolist()}")
+        if not self._started and len(rows) != self.num_envs:
             raise ValueError("the first reset must reset every row; call reset() without reset_mask first")
         z = self._reset_rows(rows, seeds, options)
         self._started = True
@@ -589,7 +591,9 @@ pushes, mass_step, horizon
     ) -> dict[str, Any]:
         """Vector ``info`` (Gymnasium's layout: full-length arrays and ``_key`` masks) for ``rows``."""
         n = self.num_envs
-        everyone = len(rows) == n
+        everyone = len(rows) == n and bool(np.array_equal(rows, self._rows))
+        states = self._states if everyone else self._states[rows]
+        masses = self._masses if everyone else self._masses[rows]
 
         def spread(values: Any, shape: tuple[int, ...] = ()) -> Any:
             if everyone:
@@ -610,13 +614,13 @@ pushes, mass_step, horizon
         return {
             "time": spread(self._times[k]),
             "_time": mask.copy(),
-            "rider_mass": spread(self._masses[rows]),
+            "rider_mass": spread(masses),
             "_rider_mass": mask.copy(),
             "reference": spread(r),
             "_reference": mask.copy(),
             "reference_rate": spread(rd),
             "_reference_rate": mask.copy(),
-            "state": spread(self._states[rows], (4,)),
+            "state": spread(states, (4,)),
             "_state": mask.copy(),
             "force": spread(force),
             "_force": mask.copy(),
