@@ -232,6 +232,12 @@ def test_bad_actions_seeds_and_masks_are_rejected() -> None:
         envs.reset(options={"reset_mask": np.zeros(3, dtype=np.bool_)})
     with pytest.raises(ValueError, match="unknown reset option"):
         envs.reset(options={"rider_weight": 80.0})
+    with pytest.raises(ValueError, match="rows must not repeat a row"):
+        envs.reset_rows(np.array([0, 0]), [None, None], [None, None])
+    with pytest.raises(ValueError, match=r"row indices in \[0, 3\)"):
+        envs.reset_rows(np.array([3]), [None], [None])
+    with pytest.raises(ValueError, match="one seed and one options entry per row"):
+        envs.reset_rows(np.array([0, 1]), [None], [None, None])
     # finite out-of-range actions are clipped, a (n,) action is accepted as (n, 1)
     _, _, _, _, info = envs.step(np.array([5.0, -5.0, 0.5], dtype=np.float32))
     assert info["force"].tolist() == [500.0, -500.0, 250.0]
