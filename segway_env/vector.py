@@ -15,7 +15,10 @@ on its scalars, in the same order, so row ``i`` reproduces ``gym.make(id, ...)``
 ``seed + i`` **bit for bit** (observations, rewards, terminations, truncations and ``info``), as
 ``tests/segway_env/test_vector.py`` checks against :class:`gymnasium.vector.SyncVectorEnv`.
 This rests on numpy computing ``sin``/``cos`` of an element independently of the array it sits
-in (true of its float64 loops); a platform where it is not would differ in the last bits.
+in (true of its float64 loops; a platform where it is not would differ in the last bits), and on
+the single env squaring its cost terms as array elements like the rows do (``SegwayEnv._cost``:
+a float64 *scalar* square goes through libm ``pow`` and is off by one ulp about once in a
+thousand).
 
 Speed
 -----
@@ -23,6 +26,9 @@ Per step the cost is a few dozen numpy operations on ``(n, 4)`` arrays, independ
 Python overhead. Per-row Python work is confined to episode starts (the draws must come from each
 row's own generator), to refilling each row's noise buffer every :data:`NOISE_CHUNK` steps, and,
 only with :class:`~segway_env.RandomPushes`, to one push query per row and step.
+
+Memory: each row keeps its episode's reference on the time grid, ``2 × (max_episode_steps + 1)``
+float64 (16 KB per row with the registration's 1000 steps, 64 MB at 4096 rows).
 """
 
 from __future__ import annotations
