@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 import segway_env  # noqa: F401 - registers the env ids
 from baselines import LQRAgent, MRACAgent, ObserverLQRAgent, PIDAgent, closed_loop, rollout, step_metrics
 from baselines.rollout import Episode
+from eval.frequency import hinf_norm, reference_transfer
 from segway_env import SegwayParams
 from segway_env.dynamics import OUTPUT_MATRIX, linearize, rk4_step
 
@@ -430,8 +431,8 @@ def _bode(out: Path, claims: list[Claim]) -> None:
             omega, 20 * np.log10(np.abs(ht)), color=f"C{j}", label=f"{mass:.0f} kg, ‖T‖∞ = {norms_t[mass]:.3f}"
         )
         ax[1, 1].semilogx(omega, np.degrees(np.unwrap(np.angle(ht))), color=f"C{j}")
-    ax[0, 0].set_title("Fig. 17: LQR loop, r → cart x")
-    ax[0, 1].set_title("Fig. 18: LQR loop, r → tilt θ (rad/m)")
+    ax[0, 0].set_title("Fig. 17: LQR loop, r → cart x (ṙ path off, paper Eq. 56)")
+    ax[0, 1].set_title("Fig. 18: LQR loop, r → tilt θ (rad/m, ṙ path off)")
     ax[0, 0].set_ylabel("magnitude [dB]")
     ax[1, 0].set_ylabel("phase [deg]")
     ax[0, 0].set_ylim(-60, 5)
@@ -443,6 +444,9 @@ def _bode(out: Path, claims: list[Claim]) -> None:
     ax[0, 1].legend(fontsize=8)
     _save(fig, out / FIGURES[5])
     worst = max(norms_x, key=lambda k: norms_x[k])
+    # The paper's loop (Eq. 56, B_m = B K_r) feeds the position reference only; the agent also feeds
+    # the reference rate forward, and the leaderboard reports that loop: give both numbers.
+    with_rate = hinf_norm(reference_transfer(closed_loop(agent, SegwayParams(m=100.0))[["x"], ["r", "r_dot"]]))
     claims.append(
         Claim(
             "§6.1, Fig. 17",
@@ -473,8 +477,9 @@ def _bode(out: Path, claims: list[Claim]) -> None:
             "‖T‖∞ < 1 is not violated under mass uncertainty.",
             "‖T_rx‖∞ = "
             + ", ".join(f"{m:.0f} kg: {norms_x[m]:.4f}" for m in MASSES)
-            + " (control.norm, method='scipy'); ‖T_rθ‖∞ ≤ "
-            + f"{max(norms_t.values()):.3f} rad/m",
+            + " (control.norm, method='scipy'), position reference only as in Eq. 56; ‖T_rθ‖∞ ≤ "
+            + f"{max(norms_t.values()):.3f} rad/m. With the agent's ṙ feed-forward (the loop on the leaderboard) "
+            + f"‖T_rx‖∞ = {with_rate:.2f} at 100 kg: the sine is amplified, not just passed",
             _verdict(
                 norms_x[worst] < 1.0,
                 "holds",
