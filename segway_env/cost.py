@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -77,10 +78,21 @@ class CostWeights:
         """Cost-rate terms (per s) for one state ``(4,)`` or a batch ``(n, 4)``; ``action`` = F / max_force."""
         s = np.asarray(state, dtype=np.float64)
         a = np.asarray(action, dtype=np.float64)
+        return self.rate_terms(s[..., 0], s[..., 1], s[..., 2], s[..., 3], r, r_dot, a)
+
+    def rate_terms(
+        self, x: Any, x_dot: Any, theta: Any, theta_dot: Any, r: Any, r_dot: Any, action: Any
+    ) -> dict[str, Any]:
+        """The terms from the state's components, floats or arrays alike.
+
+        Squares are written ``e * e`` (exact to rounding for floats and arrays), so a float
+        evaluation in the single env and an array evaluation in the vector env give the same bits.
+        """
+        ex, ev = x - r, x_dot - r_dot
         return {
-            "position": self.position * (s[..., 0] - r) ** 2,
-            "velocity": self.velocity * (s[..., 1] - r_dot) ** 2,
-            "tilt": self.tilt * s[..., 2] ** 2,
-            "tilt_rate": self.tilt_rate * s[..., 3] ** 2,
-            "effort": self.effort * a**2,
+            "position": self.position * (ex * ex),
+            "velocity": self.velocity * (ev * ev),
+            "tilt": self.tilt * (theta * theta),
+            "tilt_rate": self.tilt_rate * (theta_dot * theta_dot),
+            "effort": self.effort * (action * action),
         }

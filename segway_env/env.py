@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from segway_env.cost import CostWeights
 from segway_env.disturbances import MassStep, Push, PushSchedule, RandomPushes
-from segway_env.dynamics import rk4_step
+from segway_env.dynamics import rk4_step_scalar
 from segway_env.episode import (
     RESET_OPTIONS,
     SPEED_BOUND,
@@ -347,20 +347,17 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
     def _advance(self, force: float, push: float) -> None:
         """Advance ``self._state`` by one control period ``dt`` with the held force ``force`` and push ``push`` (N).
 
-        The integration hook of :meth:`step`: RK4 of :func:`segway_env.dynamics.segway_rhs` here;
-        another backend (``SegwayRigid-v0``) overrides it and keeps everything else of the step.
+        The integration hook of :meth:`step`: RK4 of the equations of :mod:`segway_env.dynamics`,
+        on Python floats (:func:`~segway_env.dynamics.rk4_step_scalar`, bit-identical to the batched
+        :func:`~segway_env.dynamics.rk4_step` the vector env uses); another backend
+        (``SegwayRigid-v0``) overrides it and keeps everything else of the step.
         """
-        self._state = rk4_step(self._state, (force, push), self.dt, self._plant, self.substeps)
+        self._state = np.array(rk4_step_scalar(self._state.tolist(), force, push, self.dt, self._plant, self.substeps))
 
     def _cost(self, r: float, r_dot: float, action: float) -> dict[str, float]:
-        """Cost-rate terms (per s) of the current state, as floats.
-
-        Evaluated on a one-row batch so that every square is an array square (``x * x``, exact
-        to rounding) rather than a float64-scalar power (``libm pow``, off by one ulp about once
-        in a thousand): the vector env's rows then get the very same bits.
-        """
-        terms = self.weights.terms(self._state[None, :], r, r_dot, action)
-        return {key: np.asarray(value).item() for key, value in terms.items()}
+        """Cost-rate terms (per s) of the current state, as floats (the same bits as the vector env's rows)."""
+        x, x_dot, theta, theta_dot = self._state.tolist()
+        return self.weights.rate_terms(x, x_dot, theta, theta_dot, float(r), float(r_dot), float(action))  # type: ignore[no-any-return]
 
     def _fill_reference(self, needed: int) -> None:
         """Evaluate the episode's reference on the time grid so that step index ``needed`` is covered."""
