@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint run clean bench
+.PHONY: install test lint run clean bench zoo
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,10 @@ run: $(STAMP)
 # Speed benchmarks side by side with Gymnasium's envs (2-3 min); writes BENCHMARKS.md.
 bench: $(STAMP)
 	$(PY) -m benchmarks
+
+# Re-train and re-export every zoo agent (agents/zoo/RECIPE.md: about 2-3 h on this 2-core machine).
+zoo: $(STAMP)
+	$(PY) -m train.zoo
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -185,3 +185,21 @@ def test_sigterm_saves_a_checkpoint(tmp_path: Path) -> None:
     assert "continue with --resume" in err
     ckpt = latest_checkpoint(out)
     assert ckpt is not None and 0 < ckpt[1] < 1_000_000
+
+
+def test_zoo_export_writes_a_loadable_entry_with_its_evaluation(tmp_path: Path) -> None:
+    from agents.zoo import ZOO_DIR
+    from train.zoo import ZOO, export
+
+    run = tmp_path / "run"
+    train(_smoke_config("ppo", steps=128), run, seed=0, progress_bar=False)
+    entry = export(run, "smoke", zoo_dir=tmp_path / "zoo", episodes=1)
+    for name in ("model.zip", "vecnormalize.pkl", "run.json", "config.yaml", "training_curve.png", "evaluation.json"):
+        assert (entry / name).is_file(), name
+    evaluation = json.loads((entry / "evaluation.json").read_text())
+    assert evaluation["agent"]["agent"] == "smoke" and evaluation["mrac"]["score"] == pytest.approx(1.0)
+    assert set(evaluation["agent"]["scenarios"]) >= {"step", "push", "mass-sweep"}
+    assert SB3Agent.load(entry).env_id == "Segway-v0"
+    # the recipe names every shipped entry, and nothing is shipped without a recipe
+    shipped = {p.name for p in ZOO_DIR.iterdir() if (p / "run.json").is_file()}
+    assert shipped <= {e.name for e in ZOO}

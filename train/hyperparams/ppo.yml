@@ -2,9 +2,11 @@
 # Starting point: rl-zoo3's continuous-control PPO settings (normalised observations and rewards,
 # 2x64 tanh networks, GAE 0.95, 10 epochs), adapted to 1000-step episodes: gamma = 0.999 (a 10 s
 # horizon). With gamma = 0.99 (a 1 s horizon) a 5e5-step run balanced but drove off the track on
-# every episode: the fall penalty several seconds ahead was discounted to nothing.
+# every episode: the fall penalty several seconds ahead was discounted to nothing. The zoo's run
+# trained 1.5e6 steps and was resumed to 3e6 (the evaluator score was still rising: 0.17 at 1e6,
+# 0.42 at 1.5e6).
 Segway-v0:
-  n_timesteps: !!float 1.5e6
+  n_timesteps: !!float 3e6
   n_envs: 8
   policy: MlpPolicy
   normalize: true
@@ -22,14 +24,15 @@ Segway-v0:
   eval_freq: 250000
   checkpoint_freq: 125000
 
-# The history-based agent facing the Kalman-observer LQR: PPO on the last 10 noisy measurements
-# and actions (100 ms). RecurrentPPO trained at ~85 steps/s on this 2-core machine (an LSTM
-# backward pass per minibatch), too slow for a 1e6-step budget; the MLP on a history runs at PPO speed.
+# The history-based agent facing the Kalman-observer LQR: PPO on the last 4 noisy measurements
+# and actions (40 ms). RecurrentPPO trained at ~85 steps/s on this 2-core machine (an LSTM
+# backward pass per minibatch), too slow for a 1e6-step budget; the MLP on a history runs at PPO
+# speed. A first run with 10 steps of history (50 inputs) still fell in every episode after 8e5 steps.
 SegwayMeasured-v0:
   n_timesteps: !!float 1.5e6
   n_envs: 8
   policy: MlpPolicy
-  history: 10
+  history: 4
   normalize: true
   normalize_kwargs: {gamma: 0.999}
   policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}

@@ -1,9 +1,9 @@
 # SAC hyperparameters keyed by env id (rl-zoo3 style). SAC costs about 30x more CPU per env step
-# than PPO here (one gradient step per env step): on this shared 2-core machine it ran at ~40
-# steps/s beside two PPO runs, so the budget is 6e4 steps.
+# than PPO here (one gradient step per env step): on this shared 2-core machine it ran at ~40-100
+# steps/s beside two PPO runs, so the budget is 2e5 steps (the zoo's run: 6e4, then --resume to 2e5).
 # gamma = 0.995 (a 2 s horizon, halfway to PPO's 0.999: off-policy targets are noisier at long horizons).
 Segway-v0:
-  n_timesteps: !!float 6e4
+  n_timesteps: !!float 2e5
   n_envs: 1
   policy: MlpPolicy
   normalize: true

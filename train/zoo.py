@@ -1,0 +1,107 @@
+"""``python -m train.zoo``: the recipe that (re)trains every zoo entry and exports it to ``agents/zoo/``.
+
+Each entry is a ``segway-train`` run (config from ``train/hyperparams/<algo>.yml`` plus the
+overrides listed here) into ``runs/zoo/<name>/``, then an export: the model, its
+``VecNormalize`` statistics, ``run.json``, ``config.yaml``, ``training_curve.png`` and
+``evaluation.json`` (the entry's leaderboard row from the shared evaluator, every scenario,
+without the frequency analysis) are copied to ``agents/zoo/<name>/``. ``make zoo`` runs it all;
+``--export-only`` re-exports finished runs. Wall times on this project's 2-core machine are in
+``agents/zoo/RECIPE.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from agents.sb3_agent import SB3Agent
+from agents.zoo import ZOO_DIR
+from train.artefacts import write_json_atomic
+
+__all__ = ["ZOO", "ZooEntry", "export", "main"]
+
+
+@dataclass(frozen=True)
+class ZooEntry:
+    """One shipped agent: its name, algorithm, env, seed and config overrides."""
+
+    name: str
+    algo: str
+    env_id: str
+    seed: int = 0
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+
+ZOO = (
+    ZooEntry("ppo", "ppo", "Segway-v0"),
+    ZooEntry("sac", "sac", "Segway-v0"),
+    ZooEntry("ppo-history", "ppo", "SegwayMeasured-v0"),
+)
+_FILES = ("model.zip", "vecnormalize.pkl", "run.json", "config.yaml", "training_curve.png", "evaluations.json")
+
+
+def export(run_dir: Path, name: str, zoo_dir: Path = ZOO_DIR, episodes: int | None = None) -> Path:
+    """Copy a finished run into ``zoo_dir/name`` and write its ``evaluation.json``.
+
+    ``episodes`` overrides the scenarios' seeds per condition (tests use 1; the zoo uses the defaults).
+    """
+    from eval.leaderboard import run_leaderboard
+
+    if not (run_dir / "run.json").is_file():
+        raise FileNotFoundError(f"{run_dir} holds no finished run (no run.json); train it first")
+    target = zoo_dir / name
+    target.mkdir(parents=True, exist_ok=True)
+    for file in _FILES:
+        if (run_dir / file).is_file():
+            shutil.copy2(run_dir / file, target / file)
+    board = run_leaderboard([SB3Agent.load(target, name=name)], episodes=episodes, frequency=False, progress=False)
+    rows = {row["agent"]: row for row in board.document["rows"]}
+    row = rows[name]
+    write_json_atomic(
+        target / "evaluation.json",
+        {
+            "agent": row,
+            "mrac": rows.get("mrac"),
+            "manifest": board.document["manifest"],
+            "wall_seconds": board.wall_time,
+        },
+    )
+    return target
+
+
+def main(argv: list[str] | None = None) -> int:
+    from train.callbacks import evaluator_callbacks
+    from train.cli import train
+    from train.config import load_config
+
+    parser = argparse.ArgumentParser(prog="python -m train.zoo", description=__doc__)
+    parser.add_argument("--only", nargs="+", choices=[e.name for e in ZOO], help="entries to build (default all)")
+    parser.add_argument("--runs", type=Path, default=Path("runs/zoo"), help="where the training runs go")
+    parser.add_argument("--export-only", action="store_true", help="export finished runs without training")
+    args = parser.parse_args(argv)
+    for entry in ZOO:
+        if args.only and entry.name not in args.only:
+            continue
+        run_dir = args.runs / entry.name
+        if not args.export_only:
+            cfg = load_config(entry.algo, entry.env_id).with_overrides(**entry.overrides)
+            resume = (run_dir / "checkpoints").is_dir() and not (run_dir / "run.json").exists()
+            print(f"training {entry.name}: {entry.algo} on {entry.env_id}, {cfg.n_timesteps} steps", file=sys.stderr)
+            train(
+                cfg,
+                run_dir,
+                entry.seed,
+                resume=resume,
+                command=f"python -m train.zoo --only {entry.name}",
+                callbacks=evaluator_callbacks(cfg, run_dir),
+            )
+        print(f"exported {export(run_dir, entry.name)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
