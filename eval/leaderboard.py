@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import csv
 import datetime as dt
-import importlib.metadata
 import io
 import math
 import os
 import platform
-import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -30,6 +28,7 @@ import segway_env
 from eval.atomic import write_json, write_text
 from eval.frequency import FrequencyReport, analyse_agent
 from eval.metrics import CVAR_ALPHA, FALL_COST_RATE, METRIC_NAMES, summarize
+from eval.provenance import git_state, package_versions
 from eval.registry import REFERENCE_AGENT, agent_env_id, agent_name, agent_names, resolve_agent
 from eval.runner import ScenarioNotApplicable, ScenarioRun, run_scenario
 from eval.scenarios import MASS_GRID, SCENARIO_NAMES, TRAINING_RANGE, Scenario, get_scenario, scenario_with_episodes
@@ -163,45 +162,6 @@ def _conditions(run: ScenarioRun) -> dict[str, dict[str, Any]]:
     return out
 
 
-def _git_commit() -> dict[str, Any]:
-    root = Path(__file__).resolve().parent.parent
-    try:
-        sha = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=root,
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=True,
-        ).stdout.strip()
-        return {"commit": sha, "dirty": bool(dirty)}
-    except (OSError, subprocess.SubprocessError):
-        return {"commit": None, "dirty": None}
-
-
-def _versions() -> dict[str, str | None]:
-    out: dict[str, str | None] = {"python": platform.python_version()}
-    for pkg in (
-        "segway-gym",
-        "gymnasium",
-        "numpy",
-        "scipy",
-        "control",
-        "matplotlib",
-        "stable-baselines3",
-        "torch",
-        "pymunk",
-    ):
-        try:
-            out[pkg] = importlib.metadata.version(pkg)
-        except importlib.metadata.PackageNotFoundError:
-            out[pkg] = None
-    return out
-
-
 def _manifest(
     agents: list[AgentResult], scenarios: list[Scenario], wall_time: float, argv: Sequence[str] | None
 ) -> dict[str, Any]:
@@ -237,8 +197,8 @@ def _manifest(
         "bootstrap": {"resamples": N_BOOTSTRAP, "seed": BOOTSTRAP_SEED, "interval": "95 % percentile, paired"},
         "scenarios": [s.manifest() for s in scenarios],
         "agents": [{"name": a.name, "env_id": a.env_id} for a in agents],
-        "packages": _versions(),
-        "git": _git_commit(),
+        "packages": package_versions(),
+        "git": git_state(),
         "machine": {
             "platform": platform.platform(),
             "processor": platform.processor() or platform.machine(),
