@@ -39,7 +39,7 @@ class ZooEntry:
 ZOO = (
     ZooEntry("ppo", "ppo", "Segway-v0"),
     ZooEntry("sac", "sac", "Segway-v0"),
-    ZooEntry("ppo-history", "ppo", "SegwayMeasured-v0"),
+    ZooEntry("sac-history", "sac", "SegwayMeasured-v0"),
 )
 _FILES = ("model.zip", "vecnormalize.pkl", "run.json", "config.yaml", "training_curve.png", "evaluations.json")
 

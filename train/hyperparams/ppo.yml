@@ -24,10 +24,11 @@ Segway-v0:
   eval_freq: 250000
   checkpoint_freq: 125000
 
-# The history-based agent facing the Kalman-observer LQR: PPO on the last 4 noisy measurements
-# and actions (40 ms). RecurrentPPO trained at ~85 steps/s on this 2-core machine (an LSTM
-# backward pass per minibatch), too slow for a 1e6-step budget; the MLP on a history runs at PPO
-# speed. A first run with 10 steps of history (50 inputs) still fell in every episode after 8e5 steps.
+# PPO on the last 4 noisy measurements and actions (40 ms) of SegwayMeasured-v0, kept for users;
+# not the zoo's history agent (that is SAC, see sac.yml): after 1e6 steps it still fell in > 90 %
+# of its episodes, and with 10 steps of history (50 inputs) in every episode after 8e5 steps.
+# RecurrentPPO trained at ~85 steps/s on this 2-core machine (an LSTM backward pass per
+# minibatch), too slow for a 1e6-step budget.
 SegwayMeasured-v0:
   n_timesteps: !!float 1.5e6
   n_envs: 8

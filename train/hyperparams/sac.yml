@@ -20,3 +20,26 @@ Segway-v0:
   ent_coef: auto
   eval_freq: 20000
   checkpoint_freq: 10000
+
+# The history-based agent facing the Kalman-observer LQR: SAC on the last 4 noisy measurements and
+# actions. PPO with the same history (1e6 steps, 4 or 10 steps of history) still fell in >90 % of
+# its episodes; SAC balanced Segway-v0 after ~4e4 steps, so it gets the measured task.
+SegwayMeasured-v0:
+  n_timesteps: !!float 1.2e5
+  n_envs: 1
+  policy: MlpPolicy
+  history: 4
+  normalize: true
+  normalize_kwargs: {gamma: 0.995, norm_reward: false}
+  policy_kwargs: {net_arch: [64, 64]}
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 2000
+  gamma: 0.995
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  eval_freq: 20000
+  checkpoint_freq: 10000
