@@ -8,7 +8,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from benchmarks.suite import RHS_NAME, RK4_NAME, SINGLE_IDS, LeaderboardResult, PPOResult, SingleResult, VectorResult
+from benchmarks.suite import (
+    RHS_NAME,
+    RK4_NAME,
+    SCALAR_NAME,
+    SINGLE_IDS,
+    LeaderboardResult,
+    PPOResult,
+    SingleResult,
+    VectorResult,
+)
 
 __all__ = ["Results", "render", "write_atomic"]
 
@@ -78,14 +87,15 @@ def render(res: Results) -> str:
     for env_id in SINGLE_IDS:
         us = single[env_id]
         lines.append(f"| {env_id} | {us:.1f} | {us / cart:.2f} | {us / pend:.2f} |")
-    rhs_us, rk4_us = single[RHS_NAME], single[RK4_NAME]
-    for name in (RHS_NAME, RK4_NAME):
+    rk4_us, scalar_us = single[RK4_NAME], single[SCALAR_NAME]
+    for name in (RHS_NAME, RK4_NAME, SCALAR_NAME):
         lines.append(f"| *physics only:* `{name}` | {single[name]:.1f} | {single[name] / cart:.2f} | — |")
     lines += [
         "",
-        f"The physics (one `rk4_step`, four `segway_rhs` evaluations) is {rk4_us / single['Segway-v0']:.0%} "
-        "of a `Segway-v0` step; the rest is the action check, the cost terms, the observation and `info`, "
-        "and the three Gymnasium wrappers that `gym.make` adds to every env.",
+        f"The single env integrates with `rk4_step_scalar` (the equations' one code on Python floats, "
+        f"bit-identical to the batched `rk4_step`): {scalar_us / single['Segway-v0']:.0%} of a `Segway-v0` "
+        "step; the rest is the action check, the cost terms, the observation and `info`, and the three "
+        "Gymnasium wrappers that `gym.make` adds to every env.",
         "",
     ]
     v = res.vector
@@ -153,12 +163,10 @@ def render(res: Results) -> str:
         f"{_verdict(max((r_big or 0.0), (q_big or 0.0)) / (c_big or 1.0) >= VECTOR_TARGET)}.",
         "",
         "Why: CartPole integrates one explicit Euler step of two scalar equations; `Segway-v0` integrates "
-        "RK4, four evaluations of the shared `segway_rhs` (numpy, float64, the 2x2 mass-matrix solve each "
-        f"time). On one state the physics alone ({rk4_us:.0f} µs, one `segway_rhs` {rhs_us:.0f} µs) is "
-        f"already {rk4_us / cart:.0f}x CartPole's whole step: numpy costs about a microsecond per operation "
-        "on a 4-element array and `segway_rhs` performs a few dozen. A pure-Python float version would be "
-        "a second copy of the equations (DESIGN.md forbids it) and would still need four stages of about "
-        f"30 operations. In batch, `rk4_step` alone reaches {_ratio(p_big, c_big)} of CartPoleVectorEnv at "
+        "RK4: four evaluations of the equations (a sine, a cosine and the 2x2 mass-matrix solve each). "
+        f"On Python floats that physics alone takes {scalar_us:.1f} µs, {scalar_us / cart:.1f}x CartPole's "
+        f"whole step (with numpy on a 4-element state it took {rk4_us:.0f} µs: about a microsecond per "
+        f"array operation). In batch, `rk4_step` alone reaches {_ratio(p_big, c_big)} of CartPoleVectorEnv at "
         f"{big} envs: float64 `sin`/`cos` cost a few ns per element, RK4 takes eight per row and step, "
         "plus the mass-matrix algebra at every stage, against CartPole's one Euler step. No overhead "
         "removed from the env can lift it above that ceiling.",

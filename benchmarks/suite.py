@@ -125,15 +125,17 @@ def measure_single(steps: int = 4000, rounds: int = 5, seed: int = 0) -> SingleR
 
 
 #: Names of the physics-only contenders of :func:`measure_single`.
-RHS_NAME, RK4_NAME = "segway_rhs (one call)", "rk4_step (one state)"
+RHS_NAME, RK4_NAME = "segway_rhs (one call)", "rk4_step (one state, numpy)"
+SCALAR_NAME = "rk4_step_scalar (one state, the single env's path)"
 
 
 def _physics_runners(steps: int) -> dict[str, Callable[[], float]]:
     from segway_env import SegwayParams
-    from segway_env.dynamics import rk4_step, segway_rhs
+    from segway_env.dynamics import rk4_step, rk4_step_scalar, segway_rhs
 
     params = SegwayParams()
     x = np.array([0.1, 0.0, 0.05, 0.0])
+    x_list = x.tolist()
 
     def timed(fn: Callable[[], object]) -> Callable[[], float]:
         def run() -> float:
@@ -148,6 +150,7 @@ def _physics_runners(steps: int) -> dict[str, Callable[[], float]]:
     return {
         RHS_NAME: timed(lambda: segway_rhs(0.0, x, (10.0, 0.0), params)),
         RK4_NAME: timed(lambda: rk4_step(x, (10.0, 0.0), 0.01, params)),
+        SCALAR_NAME: timed(lambda: rk4_step_scalar(x_list, 10.0, 0.0, 0.01, params)),
     }
 
 
