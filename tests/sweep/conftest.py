@@ -1,55 +1,17 @@
-"""A tiny sweep shared by the sweep tests: PPO, 2 seeds x 256 steps, 2 scenarios x 1 episode, local pool."""
+"""Fixtures of the sweep tests: the tiny sweep on the local pool, run once per session."""
 
 from __future__ import annotations
 
-import contextlib
-import io
-import json
-from dataclasses import dataclass
+import sys
 from pathlib import Path
-from typing import Any
 
 import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from sweep.cli import main
+sys.path.insert(0, str(Path(__file__).parent))
 
-#: segway-sweep arguments of the tiny sweep (the backend and --out are added per test).
-TINY = [
-    "--algos", "ppo",
-    "--seeds", "0", "1",
-    "--timesteps", "256",
-    "--n-envs", "2",
-    "--hyperparams", "n_steps=64", "batch_size=64", "n_epochs=1",
-    "--scenarios", "step", "push",
-    "--episodes", "1",
-    "--baselines", "lqr",
-    "--workers", "2",
-]  # fmt: skip
-
-
-@dataclass
-class SweepRun:
-    """A finished sweep: its folder, exit code, printed table and sweep.json."""
-
-    out: Path
-    code: int
-    stdout: str
-    document: dict[str, Any]
-
-
-def run_cli(out: Path, backend: str, *extra: str) -> SweepRun:
-    """Run ``segway-sweep`` (the tiny sweep) into ``out`` and capture what it prints."""
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        code = main([*TINY, "--backend", backend, "--out", str(out), *extra])
-    return SweepRun(out, code, buf.getvalue(), json.loads((out / "sweep.json").read_text()))
-
-
-def table(stdout: str) -> list[str]:
-    """The aggregate table's lines from segway-sweep's output."""
-    return [line for line in stdout.splitlines() if line.startswith("|")]
+from sweep_helpers import SweepRun, run_cli
 
 
 @pytest.fixture(scope="session")

@@ -13,9 +13,9 @@ pytest.importorskip("ray.tune")
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from conftest import SweepRun, run_cli, table
+from sweep_helpers import SweepRun, run_cli, table  # noqa: E402
 
-from sweep.grid import evaluate_grid
+from sweep.grid import evaluate_grid  # noqa: E402
 
 pytestmark = pytest.mark.ray
 

@@ -12,7 +12,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from conftest import SweepRun, run_cli, table
+from sweep_helpers import SweepRun, run_cli, table
 
 from sweep.cli import main
 from sweep.runner import SweepSpec, run_sweep
