@@ -148,7 +148,7 @@ def _per_scenario_table(document: dict[str, Any]) -> str:
         cells = []
         for s in scenarios:
             entry = row["per_scenario"].get(s)
-            cells.append("n/a" if entry is None else f"{entry['iqm']:.3f} [{entry['ci'][0]:.2f}, {entry['ci'][1]:.2f}]")
+            cells.append("n/a" if entry is None else f"{entry['iqm']:.3g} [{entry['ci'][0]:.3g}, {entry['ci'][1]:.3g}]")
         lines.append(f"| {row['name']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
