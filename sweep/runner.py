@@ -248,11 +248,11 @@ def run_sweep(
     say = log or (lambda _line: None)
     spec.validate()
     started = time.perf_counter()
+    if backend == "ray":
+        ensure_ray(address, num_cpus=workers)  # before any file is written: a missing Ray fails cleanly
     root = Path(out).resolve()
     (root / "trials").mkdir(parents=True, exist_ok=True)
     n_workers = workers or os.cpu_count() or 1
-    if backend == "ray":
-        ensure_ray(address, num_cpus=workers)
     from eval.registry import REFERENCE_AGENT
 
     agents = list(dict.fromkeys([REFERENCE_AGENT, *spec.baselines]))

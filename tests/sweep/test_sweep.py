@@ -160,3 +160,26 @@ def test_grid_makes_one_family_per_combination() -> None:
         (3e-4, 5),
         (3e-4, 10),
     }
+
+
+def test_zoo_families_follow_the_zoo_recipe() -> None:
+    from sweep.cli import build_parser, families_from_args
+    from train.zoo import ZOO
+
+    families = families_from_args(
+        build_parser().parse_args(["--zoo", "--seeds", "0", "--timesteps", "500", "--out", "x"])
+    )
+    assert [f.name for f in families] == [e.name for e in ZOO]
+    for family, entry in zip(families, ZOO, strict=True):
+        assert (family.algo, family.env_id) == (entry.algo, entry.env_id)
+        assert family.config().n_timesteps == 500
+
+
+def test_ray_backend_without_ray_says_how_to_install(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    code = main(["--algos", "ppo", "--seeds", "0", "--backend", "ray", "--scenarios", "step", "--out", str(tmp_path)])
+    assert code == 2
+    assert 'pip install "segway-gym[ray]"' in capsys.readouterr().err
+    assert not (tmp_path / "trials").exists()
