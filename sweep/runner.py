@@ -98,6 +98,29 @@ def _is_current(record: Mapping[str, Any] | None, spec: SweepSpec) -> bool:
     )
 
 
+def _check_trained_config(family: Family, directory: Path) -> None:
+    """A finished run in the trial's folder must have been trained with the family's current config.
+
+    The folder name hashes the overrides only, so an edit of ``train/hyperparams/<algo>.yml``
+    between an interrupted sweep and its resumption would otherwise mix two configurations in one
+    family.
+    """
+    import yaml
+
+    path = directory / "config.yaml"
+    if not ((directory / "run.json").is_file() and path.is_file()):
+        return
+    saved = yaml.safe_load(path.read_text())
+    current = yaml.safe_load(yaml.safe_dump(family.config().to_dict(), sort_keys=False))
+    if saved != current:
+        changed = sorted(k for k in set(saved) | set(current) if saved.get(k) != current.get(k))
+        raise ValueError(
+            f"{directory} was trained with a different configuration than {family.name} has now "
+            f"(fields {changed} differ; was train/hyperparams/{family.algo}.yml edited?); "
+            "resume with the old configuration or start the sweep in a new --out folder"
+        )
+
+
 def _failed_record(task: TrialTask, exc: BaseException) -> dict[str, Any]:
     """The record of a trial whose worker died before it could write one."""
     previous = read_trial(task.directory) or {}
@@ -253,6 +276,9 @@ def run_sweep(
     root = Path(out).resolve()
     (root / "trials").mkdir(parents=True, exist_ok=True)
     n_workers = workers or os.cpu_count() or 1
+    for family in spec.families:
+        for seed in spec.seeds:
+            _check_trained_config(family, root / "trials" / f"{family.family_id}-seed{seed}")
     from eval.registry import REFERENCE_AGENT
 
     agents = list(dict.fromkeys([REFERENCE_AGENT, *spec.baselines]))

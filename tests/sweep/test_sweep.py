@@ -183,3 +183,26 @@ def test_ray_backend_without_ray_says_how_to_install(
     assert code == 2
     assert 'pip install "segway-gym[ray]"' in capsys.readouterr().err
     assert not (tmp_path / "trials").exists()
+
+
+def test_resume_refuses_a_trial_trained_with_another_config(local_sweep: SweepRun, tmp_path: Path) -> None:
+    import yaml
+
+    out = tmp_path / "sweep"
+    shutil.copytree(local_sweep.out, out)
+    first = _trial_dirs(out)[0]
+    cfg = yaml.safe_load((first / "config.yaml").read_text())
+    cfg["hyperparams"]["gamma"] = 0.5  # as if the YAML defaults had changed since the trial was trained
+    (first / "config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
+    with pytest.raises(ValueError, match=r"different configuration.*\['hyperparams'\].*new --out"):
+        run_sweep(
+            SweepSpec(
+                (Family("ppo", "Segway-v0", local_sweep.document["families"][0]["family"]["overrides"]),),
+                (0, 1),
+                ("step", "push"),
+                episodes=1,
+                baselines=("lqr",),
+            ),
+            out,
+            backend="inline",
+        )
