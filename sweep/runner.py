@@ -67,8 +67,12 @@ class SweepSpec:
 
         for family in self.families:
             family.config()
+        from eval.registry import resolve_agent
+
         for name in self.scenarios:
             get_scenario(name)
+        for agent in self.baselines:
+            resolve_agent(agent)  # a misspelt baseline fails here, with "Did you mean"
 
 
 @dataclass

@@ -144,6 +144,8 @@ def test_cli_errors_name_the_problem(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "learning_rat" in capsys.readouterr().err
     assert main(["--algos", "ppo", "--seeds", "0", "0", "--out", str(tmp_path)]) == 2
     assert "distinct" in capsys.readouterr().err
+    assert main(["--algos", "ppo", "--seeds", "0", "--baselines", "lqrr", "--out", str(tmp_path)]) == 2
+    assert "lqrr" in capsys.readouterr().err
 
 
 def test_grid_makes_one_family_per_combination() -> None:
