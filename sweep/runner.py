@@ -243,6 +243,7 @@ def run_sweep(
     address: str | None = None,
     retries: int = 1,
     inject_failures: Mapping[str, int] | None = None,
+    inject_crashes: Mapping[str, int] | None = None,
     log: Callable[[str], None] | None = None,
 ) -> SweepResult:
     """Run (or resume) ``spec`` into ``out``; returns the records of every trial.
@@ -263,6 +264,9 @@ def run_sweep(
         Extra rounds for trials that failed (default 1: a failed trial is retried once).
     inject_failures : mapping trial id -> int, optional
         Test hook: the first that many attempts of the trial raise.
+    inject_crashes : mapping trial id -> int, optional
+        Test hook: the first that many attempts of the trial kill their worker process
+        (``local`` and ``ray`` backends only; ``inline`` would end this process).
     log : callable, optional
         Receives progress lines (default: none).
     """
@@ -272,6 +276,9 @@ def run_sweep(
         raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
     if workers is not None and not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be an integer >= 1 (processes), got {workers!r}")
+    crashes = dict(inject_crashes or {})
+    if crashes and backend == "inline":
+        raise ValueError("inject_crashes needs a worker process to kill: use backend 'local' or 'ray', not 'inline'")
     say = log or (lambda _line: None)
     spec.validate()
     started = time.perf_counter()
@@ -322,6 +329,7 @@ def run_sweep(
                     task,
                     attempt=len(previous.get("attempts", [])) + 1,
                     fail_attempts=hooks.get(task.trial_id, 0),
+                    crash_attempts=crashes.get(task.trial_id, 0),
                 )
             )
         say(f"running {len(numbered)} trial(s) on {backend}")

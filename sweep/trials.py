@@ -15,6 +15,7 @@ from __future__ import annotations
 import datetime as dt
 import hashlib
 import json
+import os
 import shutil
 import time
 import traceback
@@ -99,8 +100,9 @@ class Family:
 class TrialTask:
     """Everything a worker needs to run one trial (picklable, so it crosses process and node boundaries).
 
-    ``reference_costs`` are MRAC's per-episode costs on each scenario (the scores' denominators);
-    ``fail_attempts`` makes the first that many attempts raise :class:`InjectedFailure` (test hook).
+    ``reference_costs`` are MRAC's per-episode costs on each scenario (the scores' denominators).
+    Test hooks: ``fail_attempts`` makes the first that many attempts raise :class:`InjectedFailure`;
+    ``crash_attempts`` makes them end the worker process abruptly (``os._exit``), as a segfault would.
     """
 
     family: Family
@@ -111,6 +113,7 @@ class TrialTask:
     reference_costs: Mapping[str, Sequence[float] | None]
     attempt: int = 1
     fail_attempts: int = 0
+    crash_attempts: int = 0
 
     @property
     def trial_id(self) -> str:
@@ -190,6 +193,8 @@ def run_trial(task: TrialTask) -> dict[str, Any]:
         "episodes_per_condition": task.episodes,
     }
     _write(directory, record)
+    if task.attempt <= task.crash_attempts:
+        os._exit(70)  # test hook: the worker dies without a word, leaving trial.json "running"
     try:
         if task.attempt <= task.fail_attempts:
             raise InjectedFailure(f"injected failure of {task.trial_id}, attempt {task.attempt} (test hook)")

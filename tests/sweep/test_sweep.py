@@ -208,3 +208,15 @@ def test_resume_refuses_a_trial_trained_with_another_config(local_sweep: SweepRu
             out,
             backend="inline",
         )
+
+
+def test_a_worker_that_dies_is_reported_and_retried(tmp_path: Path) -> None:
+    spec = _one_trial_spec()
+    trial_id = f"{spec.families[0].family_id}-seed3"
+    result = run_sweep(spec, tmp_path, backend="local", workers=1, inject_crashes={trial_id: 1})
+    record = result.records[0]
+    assert record["status"] == "done" and result.failed == []
+    assert [a["status"] for a in record["attempts"]] == ["failed", "done"]
+    assert "worker lost" in record["attempts"][0]["error"]
+    with pytest.raises(ValueError, match="inject_crashes"):
+        run_sweep(spec, tmp_path, backend="inline", inject_crashes={trial_id: 1})
