@@ -19,6 +19,7 @@ import re
 import shlex
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -194,7 +195,9 @@ def train(
     if remaining > 0:
         cb = CallbackList([_Checkpoints.make(cfg.checkpoint_freq, out), *(callbacks or [])])
         # SIGTERM (what schedulers and `kill` send) is handled like Ctrl-C: checkpoint, then exit.
-        previous_handler = signal.signal(signal.SIGTERM, _raise_interrupt)
+        # Signal handlers can only be set in the main thread (Ray Tune runs trainables in threads).
+        main_thread = threading.current_thread() is threading.main_thread()
+        previous_handler = signal.signal(signal.SIGTERM, _raise_interrupt) if main_thread else None
         try:
             model.learn(
                 remaining,
@@ -206,7 +209,8 @@ def train(
         except KeyboardInterrupt:
             interrupted = True
         finally:
-            signal.signal(signal.SIGTERM, previous_handler)
+            if main_thread:
+                signal.signal(signal.SIGTERM, previous_handler)
     wall = time.perf_counter() - started
     if interrupted:
         path = save_checkpoint(model, out)
