@@ -41,23 +41,45 @@ ZOO = (
     ZooEntry("sac", "sac", "Segway-v0"),
     ZooEntry("sac-history", "sac", "SegwayMeasured-v0"),
 )
-_FILES = ("model.zip", "vecnormalize.pkl", "run.json", "config.yaml", "training_curve.png", "evaluations.json")
+_FILES = ("run.json", "config.yaml", "training_curve.png", "evaluations.json")
 
 
-def export(run_dir: Path, name: str, zoo_dir: Path = ZOO_DIR, episodes: int | None = None) -> Path:
+def export(
+    run_dir: Path, name: str, zoo_dir: Path = ZOO_DIR, episodes: int | None = None, validation_episodes: int = 10
+) -> Path:
     """Copy a finished run into ``zoo_dir/name`` and write its ``evaluation.json``.
 
-    ``episodes`` overrides the scenarios' seeds per condition (tests use 1; the zoo uses the defaults).
+    The shipped model is the checkpoint with the best return on validation episodes of the
+    training distribution (:mod:`train.select`; ``selection.json`` lists every checkpoint's
+    return). ``episodes`` overrides the scenarios' seeds per condition (tests use 1; the zoo uses
+    the defaults).
     """
+    import json
+
     from eval.leaderboard import run_leaderboard
+    from train.select import select_checkpoint
 
     if not (run_dir / "run.json").is_file():
         raise FileNotFoundError(f"{run_dir} holds no finished run (no run.json); train it first")
+    run = json.loads((run_dir / "run.json").read_text())
     target = zoo_dir / name
     target.mkdir(parents=True, exist_ok=True)
     for file in _FILES:
         if (run_dir / file).is_file():
             shutil.copy2(run_dir / file, target / file)
+    best, table = select_checkpoint(
+        run_dir, run["algo"], run["env_id"], int(run.get("history", 0)), validation_episodes
+    )
+    steps = int(best.name.split("_")[1])
+    shutil.copy2(best, target / "model.zip")
+    vn = best.with_name(f"vecnormalize_{steps}_steps.pkl")
+    if vn.is_file():
+        shutil.copy2(vn, target / "vecnormalize.pkl")
+    write_json_atomic(
+        target / "selection.json",
+        {"selected_timesteps": steps, "trained_timesteps": run["timesteps"], "rule": "best validation return "
+         "(training distribution, seeds from train.select.VALIDATION_SEED)", "checkpoints": table},
+    )  # fmt: skip
     board = run_leaderboard([SB3Agent.load(target, name=name)], episodes=episodes, frequency=False, progress=False)
     rows = {row["agent"]: row for row in board.document["rows"]}
     row = rows[name]
@@ -65,6 +87,7 @@ def export(run_dir: Path, name: str, zoo_dir: Path = ZOO_DIR, episodes: int | No
         target / "evaluation.json",
         {
             "agent": row,
+            "selected_timesteps": steps,
             "mrac": rows.get("mrac"),
             "manifest": board.document["manifest"],
             "wall_seconds": board.wall_time,

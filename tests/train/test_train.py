@@ -193,9 +193,14 @@ def test_zoo_export_writes_a_loadable_entry_with_its_evaluation(tmp_path: Path) 
 
     run = tmp_path / "run"
     train(_smoke_config("ppo", steps=128), run, seed=0, progress_bar=False)
-    entry = export(run, "smoke", zoo_dir=tmp_path / "zoo", episodes=1)
+    entry = export(run, "smoke", zoo_dir=tmp_path / "zoo", episodes=1, validation_episodes=2)
     for name in ("model.zip", "vecnormalize.pkl", "run.json", "config.yaml", "training_curve.png", "evaluation.json"):
         assert (entry / name).is_file(), name
+    selection = json.loads((entry / "selection.json").read_text())
+    steps = [c["timesteps"] for c in selection["checkpoints"]]
+    assert selection["selected_timesteps"] in steps and len(steps) == len(list((run / "checkpoints").glob("model_*.zip")))
+    best = max(selection["checkpoints"], key=lambda c: c["validation_return"])
+    assert best["timesteps"] == selection["selected_timesteps"]
     evaluation = json.loads((entry / "evaluation.json").read_text())
     assert evaluation["agent"]["agent"] == "smoke" and evaluation["mrac"]["score"] == pytest.approx(1.0)
     assert set(evaluation["agent"]["scenarios"]) >= {"step", "push", "mass-sweep"}
