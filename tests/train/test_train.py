@@ -198,7 +198,9 @@ def test_zoo_export_writes_a_loadable_entry_with_its_evaluation(tmp_path: Path) 
         assert (entry / name).is_file(), name
     selection = json.loads((entry / "selection.json").read_text())
     steps = [c["timesteps"] for c in selection["checkpoints"]]
-    assert selection["selected_timesteps"] in steps and len(steps) == len(list((run / "checkpoints").glob("model_*.zip")))
+    assert selection["selected_timesteps"] in steps and len(steps) == len(
+        list((run / "checkpoints").glob("model_*.zip"))
+    )
     best = max(selection["checkpoints"], key=lambda c: c["validation_return"])
     assert best["timesteps"] == selection["selected_timesteps"]
     evaluation = json.loads((entry / "evaluation.json").read_text())

@@ -23,9 +23,10 @@ Segway-v0:
 
 # The history-based agent facing the Kalman-observer LQR: SAC on the last 4 noisy measurements and
 # actions. PPO with the same history (1e6 steps, 4 or 10 steps of history) still fell in >90 % of
-# its episodes; SAC balanced Segway-v0 after ~4e4 steps, so it gets the measured task.
+# its episodes; SAC balanced Segway-v0 after ~4e4 steps, so it gets the measured task. The zoo's
+# run: 1.2e5 steps, then --resume to 2e5 (its training return was still improving).
 SegwayMeasured-v0:
-  n_timesteps: !!float 1.2e5
+  n_timesteps: !!float 2e5
   n_envs: 1
   policy: MlpPolicy
   history: 4
