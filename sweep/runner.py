@@ -192,7 +192,9 @@ def _run_ray(tasks: Sequence[TrialTask], out: Path, log: Callable[[str], None]) 
     # Ray >= 2.40 has RunConfig in ray.tune; older 2.x releases in ray.train.
     run_config_cls: Any = getattr(tune, "RunConfig", None)
     if run_config_cls is None:
-        from ray.train import RunConfig as run_config_cls
+        import ray.train
+
+        run_config_cls = ray.train.RunConfig
 
     tuner = tune.Tuner(
         tune.with_resources(tune.with_parameters(_tune_trainable, tasks=list(tasks)), {"cpu": 1}),
