@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pickle
 import warnings
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -14,19 +15,6 @@ import segway_env
 from segway_env import MassStep, Push, RandomPushes, SegwayEnv, SegwayParams, StepReference
 
 IDS = ["Segway-v0", "SegwayMeasured-v0"]
-
-
-def _rollout(env: gym.Env, seed: int, steps: int = 200) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[type-arg]
-    rng = np.random.default_rng(seed)
-    obs, _ = env.reset(seed=seed)
-    observations, rewards = [obs], []
-    for _ in range(steps):
-        obs, reward, terminated, truncated, _ = env.step(rng.uniform(-0.05, 0.05, size=1).astype(np.float32))
-        observations.append(obs)
-        rewards.append(reward)
-        if terminated or truncated:
-            obs, _ = env.reset()
-    return np.array(observations), np.array(rewards)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -53,10 +41,10 @@ def test_registration_and_prefixed_id() -> None:
 
 
 @pytest.mark.parametrize("env_id", IDS)
-def test_seeded_rollouts_are_bit_identical(env_id: str) -> None:
-    obs_a, rew_a = _rollout(gym.make(env_id), seed=11)
-    obs_b, rew_b = _rollout(gym.make(env_id), seed=11)
-    obs_c, _ = _rollout(gym.make(env_id), seed=12)
+def test_seeded_rollouts_are_bit_identical(env_id: str, seeded_rollout: Any) -> None:
+    obs_a, rew_a = seeded_rollout(gym.make(env_id), seed=11)
+    obs_b, rew_b = seeded_rollout(gym.make(env_id), seed=11)
+    obs_c, _ = seeded_rollout(gym.make(env_id), seed=12)
     np.testing.assert_array_equal(obs_a, obs_b)
     np.testing.assert_array_equal(rew_a, rew_b)
     assert not np.array_equal(obs_a, obs_c)

@@ -36,19 +36,6 @@ def _make(env_id: str, kwargs: dict[str, Any]) -> gym.Env:  # type: ignore[type-
     return gym.make(env_id, **kwargs)
 
 
-def _rollout(env: gym.Env, seed: int, steps: int = 150) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[type-arg]
-    rng = np.random.default_rng(seed)
-    obs, _ = env.reset(seed=seed)
-    observations, rewards = [obs], []
-    for _ in range(steps):
-        obs, reward, terminated, truncated, _ = env.step(rng.uniform(-0.05, 0.05, size=1).astype(np.float32))
-        observations.append(obs)
-        rewards.append(reward)
-        if terminated or truncated:
-            obs, _ = env.reset()
-    return np.array(observations), np.array(rewards)
-
-
 def _lqr_gain() -> np.ndarray:
     """Normalised-action gain of a continuous LQR on the env's own weights (a test controller)."""
     weights = segway_env.CostWeights()
@@ -100,10 +87,10 @@ def test_registration() -> None:
 
 
 @pytest.mark.parametrize(("env_id", "kwargs"), VARIANTS, ids=NAMES)
-def test_seeded_rollouts_are_bit_identical(env_id: str, kwargs: dict[str, Any]) -> None:
-    obs_a, rew_a = _rollout(_make(env_id, kwargs), seed=11)
-    obs_b, rew_b = _rollout(_make(env_id, kwargs), seed=11)
-    obs_c, _ = _rollout(_make(env_id, kwargs), seed=12)
+def test_seeded_rollouts_are_bit_identical(env_id: str, kwargs: dict[str, Any], seeded_rollout: Any) -> None:
+    obs_a, rew_a = seeded_rollout(_make(env_id, kwargs), seed=11, steps=150)
+    obs_b, rew_b = seeded_rollout(_make(env_id, kwargs), seed=11, steps=150)
+    obs_c, _ = seeded_rollout(_make(env_id, kwargs), seed=12, steps=150)
     np.testing.assert_array_equal(obs_a, obs_b)
     np.testing.assert_array_equal(rew_a, rew_b)
     assert not np.array_equal(obs_a, obs_c)
