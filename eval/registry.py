@@ -36,9 +36,9 @@ import importlib
 import importlib.metadata
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
-import numpy as np
+from baselines.protocol import Agent
 
 __all__ = [
     "ENV_IDS",
@@ -59,19 +59,6 @@ REFERENCE_AGENT = "mrac"
 _OBS_DIM_TO_ENV = {6: "Segway-v0", 4: "SegwayMeasured-v0"}
 _SB3_ALGOS = ("ppo", "sac", "td3", "a2c", "ddpg", "recurrentppo", "tqc", "trpo")
 ENTRY_POINT_GROUP = "segway_gym.agents"
-
-
-@runtime_checkable
-class Agent(Protocol):
-    """SB3's ``PolicyPredictor``: what the evaluator calls."""
-
-    def predict(
-        self,
-        observation: np.ndarray[Any, Any],
-        state: Any = None,
-        episode_start: np.ndarray[Any, Any] | None = None,
-        deterministic: bool = False,
-    ) -> tuple[np.ndarray[Any, Any], Any]: ...
 
 
 AgentFactory = Callable[[], Any]
@@ -183,6 +170,20 @@ def _check_agent(agent: Any, source: str) -> Any:
     return agent
 
 
+def _sb3_agent(model: Any, name: str) -> Any:
+    """A bare SB3 model as an :class:`agents.SB3Agent` (raw observations); env id from its observation size."""
+    from agents.sb3_agent import SB3Agent
+
+    shape = getattr(model.observation_space, "shape", None)
+    dim = shape[0] if shape and len(shape) == 1 else None
+    if dim not in _OBS_DIM_TO_ENV:
+        raise ValueError(
+            f"SB3 model {name!r} observes shape {shape}; the Segway envs observe (6,) (Segway-v0) "
+            "or (4,) (SegwayMeasured-v0)"
+        )
+    return SB3Agent(model, _OBS_DIM_TO_ENV[dim], None, name=name)
+
+
 def _load_sb3(spec: str) -> Any:
     algo, sep, path_str = spec.partition(":")
     if not sep or algo.lower() not in _SB3_ALGOS:
@@ -213,39 +214,10 @@ def _load_sb3(spec: str) -> Any:
         except Exception as exc:  # a wrong algorithm class fails in many ways; try the next one
             errors.append(f"{key}: {type(exc).__name__}: {exc}"[:200])
             continue
-        return _SB3Agent(model, f"{path.stem}", key)
+        return _sb3_agent(model, path.stem)
     raise ValueError(
         f"could not load {path} as any of {tried}; prefix the algorithm, e.g. 'sac:{path}'. " + "; ".join(errors)
     )
-
-
-class _SB3Agent:
-    """An SB3 model as an evaluator agent: deterministic actions, env id from the observation size."""
-
-    def __init__(self, model: Any, name: str, algo: str) -> None:
-        self.model = model
-        self.name = name
-        self.algo = algo
-        shape = getattr(model.observation_space, "shape", None)
-        dim = shape[0] if shape and len(shape) == 1 else None
-        if dim not in _OBS_DIM_TO_ENV:
-            raise ValueError(
-                f"SB3 model {name!r} observes shape {shape}; the Segway envs observe (6,) (Segway-v0) "
-                "or (4,) (SegwayMeasured-v0)"
-            )
-        self.env_id = _OBS_DIM_TO_ENV[dim]
-
-    def predict(
-        self,
-        observation: np.ndarray[Any, Any],
-        state: Any = None,
-        episode_start: np.ndarray[Any, Any] | None = None,
-        deterministic: bool = False,
-    ) -> tuple[np.ndarray[Any, Any], Any]:
-        action, new_state = self.model.predict(
-            observation, state=state, episode_start=episode_start, deterministic=deterministic
-        )
-        return np.asarray(action, dtype=np.float32), new_state
 
 
 def _load_object(spec: str) -> Any:
