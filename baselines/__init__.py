@@ -17,7 +17,8 @@ the sampled rider mass; each also gives its linear controller as a ``control.Sta
 
 from __future__ import annotations
 
-from baselines.linear import closed_loop
+from baselines._common import MEASURED_OBS_NAMES, STATE_OBS_NAMES
+from baselines.linear import closed_loop, linear_plant
 from baselines.lqr import LQRAgent
 from baselines.mrac import MRACAgent
 from baselines.observer import ObserverLQRAgent
@@ -26,6 +27,8 @@ from baselines.protocol import Agent
 from baselines.rollout import Episode, rollout, step_metrics
 
 __all__ = [
+    "MEASURED_OBS_NAMES",
+    "STATE_OBS_NAMES",
     "Agent",
     "Episode",
     "LQRAgent",
@@ -33,6 +36,7 @@ __all__ = [
     "ObserverLQRAgent",
     "PIDAgent",
     "closed_loop",
+    "linear_plant",
     "rollout",
     "step_metrics",
 ]

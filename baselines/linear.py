@@ -15,10 +15,31 @@ from baselines._common import check_params
 from segway_env import SegwayParams
 from segway_env.dynamics import OUTPUT_MATRIX, linearize
 
-__all__ = ["CLOSED_LOOP_OUTPUTS", "closed_loop"]
+__all__ = ["CLOSED_LOOP_OUTPUTS", "PLANT_OUTPUTS", "closed_loop", "linear_plant"]
 
 #: Outputs of :func:`closed_loop`: the plant state and the normalised action.
 CLOSED_LOOP_OUTPUTS = ("x", "x_dot", "theta", "theta_dot", "a")
+
+
+#: Outputs of :func:`linear_plant`: the state, then the measurements of paper Eq. 13.
+PLANT_OUTPUTS = ("x", "x_dot", "theta", "theta_dot", "y_x", "y_theta")
+
+
+def linear_plant(params: SegwayParams, max_force: float, dt: float | None = None) -> control.StateSpace:
+    """The upright linearisation driven by the normalised action ``a`` (``F = max_force · a``).
+
+    Input ``a``; outputs :data:`PLANT_OUTPUTS`; discretised by zero-order hold at ``dt`` s when
+    given (a discrete controller sees the plant the env's ZOH makes). The one plant model of
+    :func:`closed_loop` and of :mod:`eval.frequency`.
+    """
+    A, B = linearize(params)
+    C = np.vstack([np.eye(4), OUTPUT_MATRIX])
+    plant = control.ss(A, B * max_force, C, np.zeros((6, 1)))
+    if dt:
+        plant = control.c2d(plant, dt, method="zoh")
+    return control.ss(
+        plant.A, plant.B, plant.C, plant.D, plant.dt, inputs=["a"], outputs=list(PLANT_OUTPUTS), name="plant"
+    )
 
 
 def closed_loop(agent: Any, params: SegwayParams | None = None) -> Any:
@@ -46,21 +67,7 @@ def closed_loop(agent: Any, params: SegwayParams | None = None) -> Any:
     if not callable(getattr(agent, "as_statespace", None)):
         raise TypeError(f"agent must have an as_statespace() method, got {type(agent).__name__}")
     ctrl = agent.as_statespace()
-    A, B = linearize(p)
-    C = np.vstack([np.eye(4), OUTPUT_MATRIX])
-    plant = control.ss(A, B * float(agent.max_force), C, np.zeros((6, 1)))
-    if ctrl.dt:
-        plant = control.c2d(plant, ctrl.dt, method="zoh")
-    plant = control.ss(
-        plant.A,
-        plant.B,
-        plant.C,
-        plant.D,
-        plant.dt,
-        inputs=["a"],
-        outputs=["x", "x_dot", "theta", "theta_dot", "y_x", "y_theta"],
-        name="plant",
-    )
+    plant = linear_plant(p, float(agent.max_force), ctrl.dt if ctrl.dt else None)
     return control.interconnect(
         [plant, ctrl],
         inplist=["r", "r_dot"],

@@ -71,10 +71,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 import segway_env
+from baselines import MEASURED_OBS_NAMES, STATE_OBS_NAMES, linear_plant
 from eval.registry import ENV_IDS, agent_env_id, agent_name
 from eval.scenarios import MASS_GRID, TRAINING_RANGE
 from segway_env import SegwayParams
-from segway_env.dynamics import OUTPUT_MATRIX, linearize
 
 __all__ = [
     "FREQUENCIES",
@@ -97,8 +97,8 @@ FD_STEP = 1e-3
 #: Action normalisation of the registered envs, N per unit action.
 MAX_FORCE = 500.0
 
-_STATE_NAMES = ["x", "xd", "th", "thd"]
-_OBS_NAMES = {"state": [*_STATE_NAMES, "r", "rd"], "measured": ["x", "th", "r", "rd"]}
+#: The controllers' input names per observation type: the plant's outputs (:func:`baselines.linear_plant`).
+_OBS_NAMES = {"state": list(STATE_OBS_NAMES), "measured": list(MEASURED_OBS_NAMES)}
 
 
 def _is_discrete(sys: control.StateSpace) -> bool:
@@ -147,21 +147,13 @@ def controller_of(agent: Any) -> tuple[control.StateSpace | None, str]:
 
 
 def _plant(rider_mass: float, params: SegwayParams, dt: float | None) -> control.StateSpace:
-    a, b = linearize(params.with_rider_mass(rider_mass))
-    plant = control.ss(a, b * MAX_FORCE, np.eye(4), np.zeros((4, 1)))
-    if dt is not None:
-        plant = control.c2d(plant, dt, "zoh")
-    return control.ss(plant.A, plant.B, plant.C, plant.D, plant.dt, inputs=["a"], outputs=_STATE_NAMES)
+    return linear_plant(params.with_rider_mass(rider_mass), MAX_FORCE, dt)
 
 
 def _named_controller(controller: control.StateSpace, observe: str) -> control.StateSpace:
     dt = controller.dt if _is_discrete(controller) else None
     kw: dict[str, Any] = {} if dt is None else {"dt": dt}
     names = _OBS_NAMES[observe]
-    if observe == "measured":
-        # The plant exposes its whole state; the measured controller reads y = C s (paper Eq. 13).
-        if not np.array_equal(OUTPUT_MATRIX[:, [0, 2]], np.eye(2)):
-            raise RuntimeError("OUTPUT_MATRIX no longer measures (x, θ); update eval.frequency")
     return control.ss(controller.A, controller.B, controller.C, controller.D, inputs=names, outputs=["a"], **kw)
 
 
@@ -173,7 +165,7 @@ def closed_loop(
     k = _named_controller(controller, observe)
     dt = float(k.dt) if _is_discrete(k) else None
     plant = _plant(rider_mass, params, dt)
-    cl = control.interconnect([plant, k], inplist=["r", "rd"], outlist=["x", "th"], check_unused=False)
+    cl = control.interconnect([plant, k], inplist=["r", "r_dot"], outlist=["x", "theta"], check_unused=False)
     return control.ss(cl.A, cl.B, cl.C, cl.D, cl.dt)
 
 
@@ -193,7 +185,7 @@ def _loop(controller: control.StateSpace, observe: str, rider_mass: float, param
     k = _named_controller(controller, observe)
     dt = float(k.dt) if _is_discrete(k) else None
     plant = _plant(rider_mass, params, dt)
-    meas = [0, 1, 2, 3] if observe == "state" else [0, 2]
+    meas = [0, 1, 2, 3] if observe == "state" else [4, 5]  # the state, or y = C s (paper Eq. 13)
     k_y = control.ss(k.A, k.B[:, : len(meas)], k.C, k.D[:, : len(meas)], k.dt)
     p_y = control.ss(plant.A, plant.B, plant.C[meas, :], plant.D[meas, :], plant.dt)
     return -(k_y * p_y)
