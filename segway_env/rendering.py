@@ -93,14 +93,18 @@ class SegwayRenderer:
         gfx.circle(surf, (210, 120, 60), self._px(*tip), max(4, int(0.14 * self.scale)))
         com = (x + 0.5 * self.rider_length * math.sin(theta), base[1] + 0.5 * self.rider_length * math.cos(theta))
         gfx.circle(surf, (20, 20, 20), self._px(*com), 3)
+        return self._present(surf)
+
+    def _present(self, surf: Any) -> NDArray[np.uint8] | None:
+        """Show the finished frame in the window (``human``) or return it as an RGB array."""
         if self.mode == "human":
             assert self.window is not None and self.clock is not None
             self.window.blit(surf, (0, 0))
-            pg.event.pump()
-            pg.display.flip()
+            self.pygame.event.pump()
+            self.pygame.display.flip()
             self.clock.tick(self.fps)
             return None
-        return np.transpose(np.array(pg.surfarray.pixels3d(surf)), axes=(1, 0, 2)).copy()
+        return np.transpose(np.array(self.pygame.surfarray.pixels3d(surf)), axes=(1, 0, 2)).copy()
 
     def close(self) -> None:
         if self.window is not None:

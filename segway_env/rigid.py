@@ -137,7 +137,19 @@ class PickleByReplay:
                 self.advance(force=force, push=push, dt=dt, substeps=substeps)
 
     # provided by the world classes
-    rider_mass: float
+    rider: Any  # the rider's pymunk.Body
+
+    @property
+    def rider_mass(self) -> float:
+        """The rider body's mass, kg."""
+        return float(self.rider.mass)
+
+    @rider_mass.setter
+    def rider_mass(self, mass: float) -> None:
+        if not (math.isfinite(mass) and mass > 0):
+            raise ValueError(f"rider_mass must be a finite number > 0 kg, got {mass!r}")
+        self.rider.mass = float(mass)
+        self._log.append(("mass", float(mass)))  # replayed by __setstate__
 
     def advance(self, *, force: float, push: float, dt: float, substeps: int) -> None:
         raise NotImplementedError
@@ -201,18 +213,6 @@ class RigidSegway(PickleByReplay):
     def state(self) -> FloatArray:
         """``[x, ẋ, θ, θ̇]`` read from the bodies (θ from the rider's orientation), float64."""
         return np.array([self.cart.position.x, self.cart.velocity.x, -self.rider.angle, -self.rider.angular_velocity])
-
-    @property
-    def rider_mass(self) -> float:
-        """The rider body's mass, kg."""
-        return float(self.rider.mass)
-
-    @rider_mass.setter
-    def rider_mass(self, mass: float) -> None:
-        if not (math.isfinite(mass) and mass > 0):
-            raise ValueError(f"rider_mass must be a finite number > 0 kg, got {mass!r}")
-        self.rider.mass = float(mass)
-        self._log.append(("mass", float(mass)))
 
     @property
     def pivot_gap(self) -> float:

@@ -228,18 +228,6 @@ class WheeledSegway(PickleByReplay):
         )
 
     @property
-    def rider_mass(self) -> float:
-        """The rider body's mass, kg."""
-        return float(self.rider.mass)
-
-    @rider_mass.setter
-    def rider_mass(self, mass: float) -> None:
-        if not (math.isfinite(mass) and mass > 0):
-            raise ValueError(f"rider_mass must be a finite number > 0 kg, got {mass!r}")
-        self.rider.mass = float(mass)
-        self._log.append(("mass", float(mass)))
-
-    @property
     def clearance(self) -> float:
         """Gap between the tyre and the ground, m (negative: overlap within the contact slop)."""
         pos = self.wheel.position
@@ -328,13 +316,7 @@ class TerrainRenderer(SegwayRenderer):
         width = max(3, int(0.12 * self.scale * (rider_mass / 100.0) ** 0.5))
         gfx.line(surf, (210, 120, 60), (cx, cy), self._px(*tip), width)
         gfx.circle(surf, (210, 120, 60), self._px(*tip), max(4, int(0.14 * self.scale)))
-        if self.mode == "human":
-            self.window.blit(surf, (0, 0))
-            pg.event.pump()
-            pg.display.flip()
-            self.clock.tick(self.fps)
-            return None
-        return np.transpose(np.array(pg.surfarray.pixels3d(surf)), axes=(1, 0, 2)).copy()
+        return self._present(surf)
 
 
 class SegwayWheeledEnv(SegwayRigidEnv):

@@ -26,6 +26,27 @@ def _seeded_rollout(env: gym.Env[Any, Any], seed: int, steps: int = 200) -> tupl
     return np.array(observations), np.array(rewards)
 
 
+def _falls_with_observations_in_space(env: gym.Env[Any, Any], steps: int) -> int:
+    """Random actions for ``steps`` steps; assert every observation lies in the space; return the falls."""
+    env.action_space.seed(0)
+    obs, _ = env.reset(seed=0)
+    falls = 0
+    for _ in range(steps):
+        assert env.observation_space.contains(obs)
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            assert env.observation_space.contains(obs)
+            falls += int(terminated)
+            obs, _ = env.reset()
+    return falls
+
+
+@pytest.fixture
+def falls_with_observations_in_space() -> Callable[[gym.Env[Any, Any], int], int]:
+    """:func:`_falls_with_observations_in_space`, for the observation-space tests of every backend."""
+    return _falls_with_observations_in_space
+
+
 @pytest.fixture
 def seeded_rollout() -> Rollout:
     """:func:`_seeded_rollout`, for the determinism tests of every backend."""

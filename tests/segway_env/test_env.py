@@ -51,19 +51,9 @@ def test_seeded_rollouts_are_bit_identical(env_id: str, seeded_rollout: Any) -> 
 
 
 @pytest.mark.parametrize("env_id", IDS)
-def test_observation_always_inside_space_even_after_falls(env_id: str) -> None:
+def test_observation_always_inside_space_even_after_falls(env_id: str, falls_with_observations_in_space: Any) -> None:
     env = gym.make(env_id)
-    env.action_space.seed(0)
-    obs, _ = env.reset(seed=0)
-    falls = 0
-    for _ in range(600):
-        assert env.observation_space.contains(obs)
-        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
-        if terminated or truncated:
-            assert env.observation_space.contains(obs)
-            falls += int(terminated)
-            obs, _ = env.reset()
-    assert falls > 3
+    assert falls_with_observations_in_space(env, 600) > 3
 
 
 def test_random_actions_fall_and_pay_the_penalty() -> None:

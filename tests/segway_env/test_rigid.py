@@ -97,19 +97,11 @@ def test_seeded_rollouts_are_bit_identical(env_id: str, kwargs: dict[str, Any], 
 
 
 @pytest.mark.parametrize(("env_id", "kwargs"), VARIANTS[::2], ids=NAMES[::2])
-def test_observation_always_inside_space_even_after_falls(env_id: str, kwargs: dict[str, Any]) -> None:
+def test_observation_always_inside_space_even_after_falls(
+    env_id: str, kwargs: dict[str, Any], falls_with_observations_in_space: Any
+) -> None:
     env = _make(env_id, kwargs)
-    env.action_space.seed(0)
-    obs, _ = env.reset(seed=0)
-    falls = 0
-    for _ in range(400):
-        assert env.observation_space.contains(obs)
-        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
-        if terminated or truncated:
-            assert env.observation_space.contains(obs)
-            falls += int(terminated)
-            obs, _ = env.reset()
-    assert falls > 3
+    assert falls_with_observations_in_space(env, 400) > 3
 
 
 @pytest.mark.parametrize("env_id", ["SegwayRigid-v0", "SegwayWheeled-v0"])
