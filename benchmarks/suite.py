@@ -175,11 +175,17 @@ def _cartpole_vector_runner(num_envs: int, steps: int, seed: int) -> Callable[[]
     envs.reset(seed=seed)
     rng = np.random.default_rng(seed)
     actions = [rng.integers(0, 2, size=num_envs) for _ in range(16)]
+    return _replay_runner(envs, actions, steps)
+
+
+def _replay_runner(envs: Any, actions: list[np.ndarray], steps: int) -> Callable[[], float]:
+    """Env-steps/s of ``steps`` batched steps cycling through ``actions``; warmed up once before timing."""
+    num_envs = len(actions[0])
 
     def run() -> float:
         start = time.perf_counter()
         for t in range(steps):
-            envs.step(actions[t % 16])
+            envs.step(actions[t % len(actions)])
         return num_envs * steps / (time.perf_counter() - start)
 
     run()
@@ -218,15 +224,7 @@ def _sync_vector_runner(num_envs: int, steps: int, seed: int) -> Callable[[], fl
     envs.reset(seed=seed)
     rng = np.random.default_rng(seed)
     actions = [rng.uniform(-1.0, 1.0, size=(num_envs, 1)).astype(np.float32) for _ in range(16)]
-
-    def run() -> float:
-        start = time.perf_counter()
-        for t in range(steps):
-            envs.step(actions[t % 16])
-        return num_envs * steps / (time.perf_counter() - start)
-
-    run()
-    return run
+    return _replay_runner(envs, actions, steps)
 
 
 def _rk4_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
