@@ -77,13 +77,33 @@ class SB3Agent:
         Frozen normalisation statistics, or ``None`` for raw observations.
     name : str
         Name on the leaderboard.
+    history : int
+        Steps of observation history the policy sees (0: none).
+    formulation : str or None
+        ``"Segway-v1"`` / ``"SegwayMeasured-v1"`` for a model trained on the learnable formulation:
+        the agent runs on ``env_id`` (the ``-v0`` id) and maps each observation with
+        :func:`segway_env.formulation.v1_features` before the policy sees it.
     """
 
     def __init__(
-        self, model: Any, env_id: str, obs_normalizer: Any | None = None, name: str = "sb3", history: int = 0
+        self,
+        model: Any,
+        env_id: str,
+        obs_normalizer: Any | None = None,
+        name: str = "sb3",
+        history: int = 0,
+        formulation: str | None = None,
     ) -> None:
         self.model = model
         self.env_id = env_id
+        self.formulation = formulation
+        self._observe: Any = None
+        if formulation is not None:
+            from segway_env.formulation import BASE_IDS
+
+            if BASE_IDS.get(formulation) != env_id:
+                raise ValueError(f"formulation {formulation!r} runs on {BASE_IDS.get(formulation)!r}, not {env_id!r}")
+            self._observe = "state" if env_id == "Segway-v0" else "measured"
         self.obs_normalizer = obs_normalizer
         self.name = name
         self.history = history
@@ -134,6 +154,12 @@ class SB3Agent:
             raise AgentLoadError(
                 f"{model_path} expects observations of shape {expected}, but {run['env_id']} with history={history} gives ({dim},)"
             )
+        from segway_env.formulation import BASE_IDS
+
+        if run["env_id"] in BASE_IDS:  # trained on -v1: runs on the -v0 env, mapping what it observes
+            return cls(
+                model, BASE_IDS[run["env_id"]], normalizer, name or directory.name, history, formulation=run["env_id"]
+            )
         return cls(model, run["env_id"], normalizer, name or directory.name, history=history)
 
     def predict(
@@ -150,6 +176,10 @@ class SB3Agent:
         ``state`` and is reset where ``episode_start`` is true.
         """
         obs = np.asarray(observation, dtype=np.float32)
+        if self._observe is not None:  # the -v1 observation of the -v0 one (segway_env.formulation)
+            from segway_env.formulation import v1_features
+
+            obs = v1_features(obs, self._observe)
         single = obs.ndim == 1
         batch = obs[None] if single else obs
         if self.history:

@@ -1,10 +1,14 @@
 """segway-gym: a Gymnasium benchmark of a Segway with a human rider (rider on a cart, paper §2).
 
 Importing the package registers ``Segway-v0`` (full state) and ``SegwayMeasured-v0`` (noisy
-position and tilt only, paper Eq. 13).
+position and tilt only, paper Eq. 13), and their learnable formulation ``Segway-v1`` /
+``SegwayMeasured-v1`` (error coordinates, scaled reward, training references:
+:mod:`segway_env.formulation`).
 """
 
 from __future__ import annotations
+
+import warnings
 
 from gymnasium.envs.registration import register, registry
 
@@ -73,3 +77,17 @@ for _id, (_entry_point, _observe) in _RIGID_ENTRY_POINTS.items():
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs={"observe": _observe, "dt": DT},
         )
+
+# The learnable formulation (issue 13): wrappers over the -v0 env, segway_env/formulation.py.
+for _id, _observe in (("Segway-v1", "state"), ("SegwayMeasured-v1", "measured")):
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point="segway_env.formulation:make_segway_v1",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={"observe": _observe, "dt": DT},
+        )
+
+# Gymnasium warns on every gym.make of an id whose newer version exists ("Segway-v0 is out of
+# date"); -v0 is the benchmark's scored formulation, not a deprecated one, so that warning is muted.
+warnings.filterwarnings("ignore", message=r".*Segway\w*-v0 is out of date")

@@ -44,3 +44,27 @@ SegwayMeasured-v0:
   ent_coef: auto
   eval_freq: 20000
   checkpoint_freq: 10000
+
+# SAC on the learnable formulation (segway_env/formulation.py, issue 13): error coordinates,
+# reward -c per period, fall penalty 200 (2 s of 1 m error), training references like the scored
+# ones, and every board disturbance family per episode (randomise: true). No training-time
+# evaluator (eval_freq 0): checkpoints are chosen on the -v1 validation suite (train/validation.py).
+Segway-v1:
+  n_timesteps: !!float 8e4
+  n_envs: 1
+  policy: MlpPolicy
+  normalize: true
+  normalize_kwargs: {gamma: 0.995, norm_reward: false}
+  env_kwargs: {randomise: true}
+  policy_kwargs: {net_arch: [64, 64]}
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 2000
+  gamma: 0.995
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  eval_freq: 0
+  checkpoint_freq: 5000
