@@ -68,3 +68,26 @@ Segway-v1:
   ent_coef: auto
   eval_freq: 0
   checkpoint_freq: 5000
+
+# The history agent of the learnable formulation: SAC on the last 4 -v1 measurements
+# ([y_x - r, y_θ, ṙ, y_x]) and actions of SegwayMeasured-v1, every board family per episode.
+SegwayMeasured-v1:
+  n_timesteps: !!float 4e4
+  n_envs: 1
+  policy: MlpPolicy
+  history: 4
+  normalize: true
+  normalize_kwargs: {gamma: 0.995, norm_reward: false}
+  env_kwargs: {randomise: true}
+  policy_kwargs: {net_arch: [64, 64]}
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 2000
+  gamma: 0.995
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  eval_freq: 0
+  checkpoint_freq: 5000
