@@ -1,4 +1,4 @@
-"""The one interface every agent of the benchmark satisfies (DESIGN.md §5)."""
+"""The one interface every agent of the benchmark satisfies (SB3's ``PolicyPredictor``)."""
 
 from __future__ import annotations
 

@@ -2,5 +2,5 @@
 
 Kept minimal on purpose: importing :mod:`eval` loads nothing, so ``eval.paper`` (the paper
 reproduction) and the heavy plotting code are only imported by whoever needs them. Start with
-:mod:`eval.scenarios`, :mod:`eval.runner` and :mod:`eval.leaderboard` (DESIGN.md §6).
+:mod:`eval.scenarios`, :mod:`eval.runner` and :mod:`eval.leaderboard`.
 """

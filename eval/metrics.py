@@ -1,4 +1,4 @@
-"""Per-episode metrics and their aggregates over seeds (DESIGN.md §6).
+"""Per-episode metrics and their aggregates over seeds.
 
 Time base: the env evaluates the cost of control period ``k`` at its start (state ``s_k``,
 reference ``r_k = r(t_k)``, held force ``F_k``), so the tracking metrics below use the same samples

@@ -160,7 +160,7 @@ def _open_loop(out: Path, claims: list[Claim]) -> None:
             _verdict(
                 t01 >= 9.0,
                 "holds",
-                "wrong (DESIGN.md erratum 6): the angle diverges within about a second, not from 9 s",
+                "wrong (docs/model.md erratum 6): the angle diverges within about a second, not from 9 s",
             ),
         )
     )
@@ -186,7 +186,7 @@ def _ranks(claims: list[Claim]) -> None:
             _verdict(
                 abs(B[1, 0] - 0.0324) < 5e-5,
                 "holds",
-                "wrong numbers (DESIGN.md errata 4, 5): they follow from M = 30, m = 50, b = 0.22 with θ flipped",
+                "wrong numbers (docs/model.md errata 4, 5): they follow from M = 30, m = 50, b = 0.22 with θ flipped",
             ),
         )
     )
@@ -555,8 +555,8 @@ def _markdown(claims: Sequence[Claim]) -> str:
     lines = [
         "# Paper check",
         "",
-        "Claims of the seed paper (`shared/seed/000_5c27331b06ca6c57.txt`) checked on the corrected model "
-        "(DESIGN.md §3) by `segway-paper`. Figures are in this directory; errata are listed in DESIGN.md.",
+        "Claims of Kankeu Kenne et al., *Adaptive and robust control for uncertainty management in autonomous "
+        "vehicles: the case of Segway*, checked on the corrected model by `segway-paper`. Figures are in this directory; the derivation and errata are in the repository's docs/model.md.",
         "",
         "| Where | Paper's claim | Our number | Verdict |",
         "|---|---|---|---|",
@@ -564,7 +564,7 @@ def _markdown(claims: Sequence[Claim]) -> str:
     lines += [f"| {cell(c.where)} | {cell(c.claim)} | {cell(c.ours)} | {cell(c.verdict)} |" for c in claims]
     lines += [
         "",
-        "Model errata (DESIGN.md §3): Eq. 3 drops ½Iθ̇²; Eq. 6 has the hanging-pendulum sign; Eq. 12 shifts "
+        "Model errata (docs/model.md §6): Eq. 3 drops ½Iθ̇²; Eq. 6 has the hanging-pendulum sign; Eq. 12 shifts "
         "rows 2 and 4 one column left; Eqs. 17/19 are not computed from Table 1; Eq. 16 omits AB; Fig. 5's "
         "9 s divergence is not this model.",
         "",

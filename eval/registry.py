@@ -1,6 +1,6 @@
 """The agent registry: names to factories, and how to evaluate one's own agent.
 
-Every agent the evaluator scores satisfies SB3's ``PolicyPredictor`` protocol (DESIGN.md §5):
+Every agent the evaluator scores satisfies SB3's ``PolicyPredictor`` protocol:
 ``predict(observation, state=None, episode_start=None, deterministic=False) -> (action, state)``
 on batched observations ``(n_envs, obs_dim)``, actions ``(n_envs, 1)`` in ``[−1, 1]``. The
 evaluator also reads, when present, ``name``, ``env_id`` (``"Segway-v0"`` or

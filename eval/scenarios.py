@@ -1,4 +1,4 @@
-"""The benchmark scenarios: named, versioned data (DESIGN.md §6).
+"""The benchmark scenarios: named, versioned data.
 
 A :class:`Scenario` is nothing but data: the reference signal, the rider masses, the
 disturbances (constructor arguments of :class:`segway_env.SegwayEnv`), the episode length and one
@@ -89,7 +89,7 @@ BACKENDS: dict[str, Mapping[str, str]] = {
 NOMINAL_MASS = SegwayParams().m
 #: The rider-mass range ``Segway-v0`` trains on (the env's default ``rider_mass_range``), kg.
 TRAINING_RANGE = MassRange(60.0, 140.0)
-#: The evaluator's rider-mass grid, kg: wider than the training range on purpose (DESIGN.md §4).
+#: The evaluator's rider-mass grid, kg: wider than the training range on purpose, to separate in-range from out-of-range behaviour.
 MASS_GRID: tuple[float, ...] = (40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0)
 #: Sine frequencies of the ``sine`` scenario, rad/s, and its amplitude, m.
 SINE_OMEGAS: tuple[float, ...] = (0.5, 1.0, 2.0, 4.0)

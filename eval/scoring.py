@@ -1,4 +1,4 @@
-"""MRAC-relative scores with paired bootstrap intervals (DESIGN.md §6).
+"""MRAC-relative scores with paired bootstrap intervals.
 
 Score of agent ``a`` on scenario ``s``: ``S_s(a) = mean_J_s(MRAC) / mean_J_s(a)`` over the
 scenario's episodes (the same seeds for both); overall score: the geometric mean of ``S_s(a)`` over

@@ -1,7 +1,7 @@
 r"""Equations of motion of the Segway with a rider: the only place they live.
 
-Model (paper §2, corrected; DESIGN.md §3)
------------------------------------------
+Model (paper §2, corrected; docs/model.md)
+------------------------------------------
 A cart of mass ``M`` moves on a horizontal line at position ``x`` (m, + forward) under a
 horizontal force ``F`` (N) and viscous friction ``b ẋ``. The rider is a rigid rod of mass ``m``,
 inertia ``I`` about its centre of mass, pivoting on the cart; its tilt ``θ`` is measured from the
@@ -151,7 +151,7 @@ def _accelerations(
 
 
 def segway_rhs(t: float, x: ArrayLike, u: ArrayLike, params: ParamsLike = None) -> FloatArray:
-    """State derivative ``ṡ = f(s, u)`` of the nonlinear model (DESIGN.md §3, corrected paper Eq. 6).
+    """State derivative ``ṡ = f(s, u)`` of the nonlinear model (docs/model.md, corrected paper Eq. 6).
 
     Parameters
     ----------

@@ -46,7 +46,7 @@ def _positive(name: str, value: float, hint: str = "") -> float:
 
 
 class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
-    """A Segway with a human rider: a rigid rod on a cart (paper §2, corrected; DESIGN.md §3).
+    """A Segway with a human rider: a rigid rod on a cart (paper §2, corrected; docs/model.md).
 
     ## Description
 

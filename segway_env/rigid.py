@@ -2,7 +2,7 @@ r"""Rigid-body backend: the cart and rider built from pymunk bodies and joints (
 
 The Lagrangian model of :mod:`segway_env.dynamics` is derived by hand. This module simulates the
 same machine with pymunk (Chipmunk2D), from bodies and constraints only; no equation of motion of
-ours enters it, which makes it an independent check of the derivation (DESIGN.md §3) and a second,
+ours enters it, which makes it an independent check of the derivation (docs/model.md) and a second,
 differently-wrong world for sim-to-sim tests.
 
 The world

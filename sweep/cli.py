@@ -6,7 +6,7 @@ Examples::
     segway-sweep --algos ppo --seeds 0 1 --timesteps 20000 --episodes 1 --scenarios step push --out out/sweep
     segway-sweep --algos ppo --seeds 0 1 2 --grid learning_rate=1e-3,3e-4 --out out/lr   # 2 families x 3 seeds
     segway-sweep --zoo --seeds 0 1 2 3 4 --out out/zoo-seeds     # the zoo's recipes, multi-seed leaderboard rows
-    segway-sweep --algos ppo sac --seeds 0 1 --backend ray --address auto --out /shared/sweep
+    segway-sweep --algos ppo sac --seeds 0 1 --backend ray --address auto --out /mnt/nfs/sweep
 
 Writes ``OUT/trials/<algo>-<hash>-seed<k>/`` (a ``segway-train`` run directory plus ``trial.json``),
 ``OUT/sweep.md``, ``OUT/sweep.json`` and ``OUT/sweep.png``; prints the aggregate table. Run the same

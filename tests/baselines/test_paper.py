@@ -18,6 +18,7 @@ def test_reproduce_writes_every_figure_and_the_check(tmp_path: Path) -> None:
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
     text = (out / "paper_check.md").read_text(encoding="utf-8")
     assert text.count("\n| §") == len(claims) >= 12
+    assert "shared/" not in text and "DESIGN.md" not in text and "Kankeu Kenne" in text, "cite the paper, not files"
     verdicts = {c.where: c.verdict for c in claims}
     # The findings the README and the issue report; if the physics or an agent changes, so do these.
     assert verdicts["§3.2, Eq. 15"].startswith("holds")
