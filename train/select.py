@@ -16,11 +16,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from agents.sb3_agent import SB3Agent, algorithm_class
 from train.cli import _CKPT
 
-__all__ = ["VALIDATION_SEED", "checkpoint_agent", "select_checkpoint", "validation_return"]
+__all__ = ["VALIDATION_SEED", "checkpoint_agent", "play_episodes", "select_checkpoint", "validation_return"]
 
 #: First validation seed; disjoint from every scenario seed of :mod:`eval.scenarios`.
 VALIDATION_SEED = 1_000_000
@@ -42,6 +43,28 @@ def checkpoint_agent(zip_path: Path, algo: str, env_id: str, history: int) -> SB
     return SB3Agent(model, env_id, normalizer, name=zip_path.stem, history=history)
 
 
+def play_episodes(agent: Any, envs: list[Any], obs: NDArray[Any]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Step the already reset ``envs`` (first observations ``obs``) to their ends with ``agent``, batched.
+
+    Returns every episode's undiscounted return and whether it terminated (fell or left the track).
+    """
+    n = len(envs)
+    totals = np.zeros(n)
+    fell = np.zeros(n, dtype=bool)
+    active = np.ones(n, dtype=bool)
+    state, start = None, np.ones(n, dtype=bool)  # a history agent keeps its history in state
+    while active.any():
+        action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.zeros(n, dtype=bool)
+        for i in np.flatnonzero(active):
+            o, r, terminated, truncated, _ = envs[i].step(action[i])
+            obs[i] = o
+            totals[i] += float(r)
+            fell[i] = bool(terminated)
+            active[i] = not (terminated or truncated)
+    return totals, fell
+
+
 def validation_return(agent: Any, episodes: int = 10, seed: int = VALIDATION_SEED) -> float:
     """Mean undiscounted return of ``agent`` over ``episodes`` episodes of its own env, batched."""
     import gymnasium as gym
@@ -50,17 +73,7 @@ def validation_return(agent: Any, episodes: int = 10, seed: int = VALIDATION_SEE
 
     envs = [gym.make(agent.env_id) for _ in range(episodes)]
     obs = np.stack([env.reset(seed=seed + i)[0] for i, env in enumerate(envs)])
-    totals = np.zeros(episodes)
-    active = np.ones(episodes, dtype=bool)
-    state, start = None, np.ones(episodes, dtype=bool)
-    while active.any():
-        action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
-        start = np.zeros(episodes, dtype=bool)
-        for i in np.flatnonzero(active):
-            o, r, terminated, truncated, _ = envs[i].step(action[i])
-            obs[i] = o
-            totals[i] += float(r)
-            active[i] = not (terminated or truncated)
+    totals, _ = play_episodes(agent, envs, obs)
     return float(totals.mean())
 
 

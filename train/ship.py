@@ -95,6 +95,7 @@ def ship(
     from segway_env.formulation import BASE_IDS
     from train.select import checkpoint_agent
     from train.validation import select_v1_checkpoint
+    from train.zoo import copy_checkpoint, write_evaluation
 
     chosen: dict[str, dict[str, Any]] = {}
     curves: dict[str, list[dict[str, Any]]] = {}
@@ -118,11 +119,7 @@ def ship(
     run_dir, best, run = Path(info["run_dir"]), info["best"], info["run"]
     for file in _FILES:
         shutil.copy2(run_dir / file, target / file)
-    steps = int(info["validation"]["timesteps"])
-    shutil.copy2(best, target / "model.zip")
-    vn = best.with_name(f"vecnormalize_{steps}_steps.pkl")
-    if vn.is_file():
-        shutil.copy2(vn, target / "vecnormalize.pkl")
+    steps = copy_checkpoint(best, target)
     write_json_atomic(
         target / "selection.json",
         {
@@ -169,16 +166,7 @@ def ship(
     }
     document = {"shipped": shipped, "seeds": seeds, "mrac": rows.get("mrac"), "manifest": board.document["manifest"]}
     write_json_atomic(target / "seeds.json", document)
-    write_json_atomic(
-        target / "evaluation.json",
-        {
-            "agent": {**rows[f"{name} ({shipped})"], "agent": name},
-            "selected_timesteps": steps,
-            "mrac": rows.get("mrac"),
-            "manifest": board.document["manifest"],
-            "wall_seconds": board.wall_time,
-        },
-    )
+    write_evaluation(target, {**rows[f"{name} ({shipped})"], "agent": name}, steps, board)
     return document
 
 

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from segway_env.randomisation import VALIDATION_SEED
-from train.select import checkpoint_agent
+from train.select import checkpoint_agent, play_episodes
 
 __all__ = ["select_v1_checkpoint", "validation_suite"]
 
@@ -38,19 +38,7 @@ def validation_suite(agent: Any, env_id: str, episodes: int = 40, seed: int = VA
     firsts = [env.reset(seed=seed + i) for i, env in enumerate(envs)]
     obs = np.stack([o for o, _ in firsts])
     families = [str(info["family"]) for _, info in firsts]
-    totals = np.zeros(episodes)
-    fell = np.zeros(episodes, dtype=bool)
-    active = np.ones(episodes, dtype=bool)
-    state, start = None, np.ones(episodes, dtype=bool)  # a history agent keeps its history in state
-    while active.any():
-        action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
-        start = np.zeros(episodes, dtype=bool)
-        for i in np.flatnonzero(active):
-            o, r, terminated, truncated, _ = envs[i].step(action[i])
-            obs[i] = o
-            totals[i] += float(r)
-            fell[i] = bool(terminated)
-            active[i] = not (terminated or truncated)
+    totals, fell = play_episodes(agent, envs, obs)
     for env in envs:
         env.close()
     per_family = {

@@ -22,7 +22,7 @@ from agents.sb3_agent import SB3Agent
 from agents.zoo import ZOO_DIR
 from train.artefacts import write_json_atomic
 
-__all__ = ["ZOO", "ZooEntry", "export", "main"]
+__all__ = ["ZOO", "ZooEntry", "copy_checkpoint", "export", "main", "write_evaluation"]
 
 
 @dataclass(frozen=True)
@@ -70,11 +70,7 @@ def export(
     best, table = select_checkpoint(
         run_dir, run["algo"], run["env_id"], int(run.get("history", 0)), validation_episodes
     )
-    steps = int(best.name.split("_")[1])
-    shutil.copy2(best, target / "model.zip")
-    vn = best.with_name(f"vecnormalize_{steps}_steps.pkl")
-    if vn.is_file():
-        shutil.copy2(vn, target / "vecnormalize.pkl")
+    steps = copy_checkpoint(best, target)
     write_json_atomic(
         target / "selection.json",
         {"selected_timesteps": steps, "trained_timesteps": run["timesteps"], "rule": "best validation return "
@@ -82,7 +78,23 @@ def export(
     )  # fmt: skip
     board = run_leaderboard([SB3Agent.load(target, name=name)], episodes=episodes, frequency=False, progress=False)
     rows = {row["agent"]: row for row in board.document["rows"]}
-    row = rows[name]
+    write_evaluation(target, rows[name], steps, board)
+    return target
+
+
+def copy_checkpoint(checkpoint: Path, target: Path) -> int:
+    """Copy ``model_<steps>_steps.zip`` (and its statistics) to ``target`` as the entry's model; returns ``steps``."""
+    steps = int(checkpoint.name.split("_")[1])
+    shutil.copy2(checkpoint, target / "model.zip")
+    vn = checkpoint.with_name(f"vecnormalize_{steps}_steps.pkl")
+    if vn.is_file():
+        shutil.copy2(vn, target / "vecnormalize.pkl")
+    return steps
+
+
+def write_evaluation(target: Path, row: dict[str, Any], steps: int, board: Any) -> None:
+    """``target/evaluation.json``: the entry's leaderboard row, MRAC's row and the board's manifest."""
+    rows = {r["agent"]: r for r in board.document["rows"]}
     write_json_atomic(
         target / "evaluation.json",
         {
@@ -93,7 +105,6 @@ def export(
             "wall_seconds": board.wall_time,
         },
     )
-    return target
 
 
 def main(argv: list[str] | None = None) -> int:
