@@ -70,7 +70,7 @@ def plot_seed_curves(curves: dict[str, list[dict[str, Any]]], target: Path, titl
     axes[0].set_xlabel("environment steps")
     axes[1].set_xlabel("wall-clock minutes (1 torch thread, nice 10, shared 2-core machine)")
     for ax in axes:
-        ax.set_ylabel("validation return (-v1 suite, 40 episodes)")
+        ax.set_ylabel("validation return (-v1 suite)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(title)
@@ -88,6 +88,7 @@ def ship(
     episodes: int,
     board_episodes: int | None,
     scenarios: tuple[str, ...] | None = None,
+    first: int = 0,
 ) -> dict[str, Any]:
     """Select, rank, export and score (the module docstring); returns what ``seeds.json`` holds."""
     from agents.sb3_agent import SB3Agent
@@ -103,7 +104,9 @@ def ship(
         run = json.loads((run_dir / "run.json").read_text())
         if run["env_id"] not in BASE_IDS:
             raise ValueError(f"{run_dir} trained on {run['env_id']!r}; train.ship ships -v1 runs ({list(BASE_IDS)})")
-        best, table = select_v1_checkpoint(run_dir, run["algo"], run["env_id"], int(run.get("history", 0)), episodes)
+        best, table = select_v1_checkpoint(
+            run_dir, run["algo"], run["env_id"], int(run.get("history", 0)), episodes, first
+        )
         for row in table:
             row["wall_minutes"] = _wall_minutes(run_dir, Path(row["path"]))
         label = f"seed {run['seed']}"
@@ -176,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", nargs="+", type=Path, required=True, help="one finished run directory per seed")
     p.add_argument("--zoo-dir", type=Path, help="default agents/zoo")
     p.add_argument("--episodes", type=int, default=40, help="validation-suite episodes per checkpoint (default 40)")
+    p.add_argument("--first", type=int, default=0, help="score only checkpoints of this many steps or more")
     p.add_argument("--board-episodes", type=int, help="seeds per condition on the board (default: the scenarios')")
     args = p.parse_args(argv)
     from agents.zoo import ZOO_DIR
@@ -184,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
     if missing:
         print(f"train.ship: error: no finished run (run.json) in {missing}", file=sys.stderr)
         return 2
-    doc = ship(args.name, args.runs, args.zoo_dir or ZOO_DIR, args.episodes, args.board_episodes)
+    doc = ship(args.name, args.runs, args.zoo_dir or ZOO_DIR, args.episodes, args.board_episodes, first=args.first)
     for label, seed in doc["seeds"].items():
         print(f"{label}: validation {seed['validation']['mean_return']:.1f}, board score {seed['board']['score']}")
     print(f"shipped {doc['shipped']} as {args.name}")

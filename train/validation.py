@@ -54,9 +54,12 @@ def validation_suite(agent: Any, env_id: str, episodes: int = 40, seed: int = VA
 
 
 def select_v1_checkpoint(
-    run_dir: Path, algo: str, env_id: str, history: int, episodes: int = 40, every: int = 1
+    run_dir: Path, algo: str, env_id: str, history: int, episodes: int = 40, first: int = 0
 ) -> tuple[Path, list[dict[str, Any]]]:
-    """The checkpoint of ``run_dir`` with the best suite return (every ``every``-th one is scored)."""
+    """The checkpoint of ``run_dir`` with the best suite return among those of ``first`` steps or more.
+
+    The last checkpoint is always scored, so ``first`` beyond it still gives one candidate.
+    """
     from train.cli import _CKPT
 
     found = sorted(
@@ -64,7 +67,7 @@ def select_v1_checkpoint(
     )
     if not found:
         raise FileNotFoundError(f"{run_dir / 'checkpoints'} holds no checkpoint to select from")
-    picked = found[::-1][::every][::-1]  # always include the last one
+    picked = [(steps, path) for steps, path in found if steps >= first] or found[-1:]
     table = []
     for steps, path in picked:
         row = validation_suite(checkpoint_agent(path, algo, env_id, history), env_id, episodes)

@@ -92,3 +92,12 @@ def test_ship_exports_the_median_seed_with_its_spread(runs: list[Path], tmp_path
     assert shipped.env_id == "Segway-v0"
     evaluation = json.loads((entry / "evaluation.json").read_text())
     assert evaluation["agent"]["agent"] == "tiny-v1"
+
+
+def test_selection_scores_only_checkpoints_from_first(runs: list[Path]) -> None:
+    from train.validation import select_v1_checkpoint
+
+    best, table = select_v1_checkpoint(runs[0], "sac", "Segway-v1", 0, episodes=2, first=150)
+    assert [r["timesteps"] for r in table] == [200] and best.name == "model_200_steps.zip"
+    _, table = select_v1_checkpoint(runs[0], "sac", "Segway-v1", 0, episodes=2, first=10**9)
+    assert [r["timesteps"] for r in table] == [200]  # the last one is always a candidate
