@@ -3,7 +3,8 @@
 For every seed's run directory (``segway-sweep`` trials or ``segway-train`` runs of one recipe):
 
 1. every checkpoint is scored on the ``-v1`` validation suite (:mod:`train.validation`) and the
-   best one is that seed's agent;
+   best one is that seed's agent (the table is kept in the run's ``v1_selection.json`` and reused
+   while the run, the suite size and ``--first`` are unchanged);
 2. the seeds are ranked by their agent's validation return and the **median seed** is shipped to
    ``agents/zoo/<name>/`` (model, statistics, ``run.json``, ``config.yaml``);
 3. every seed's agent is scored on the board (:func:`eval.leaderboard.run_leaderboard`, without the
@@ -104,11 +105,19 @@ def ship(
         run = json.loads((run_dir / "run.json").read_text())
         if run["env_id"] not in BASE_IDS:
             raise ValueError(f"{run_dir} trained on {run['env_id']!r}; train.ship ships -v1 runs ({list(BASE_IDS)})")
-        best, table = select_v1_checkpoint(
-            run_dir, run["algo"], run["env_id"], int(run.get("history", 0)), episodes, first
-        )
-        for row in table:
-            row["wall_minutes"] = _wall_minutes(run_dir, Path(row["path"]))
+        cache = run_dir / "v1_selection.json"
+        key = {"episodes": episodes, "first": first, "timesteps": run["timesteps"]}
+        cached = json.loads(cache.read_text()) if cache.is_file() else {}
+        if cached.get("key") == key:  # the same suite on the same finished run: scored before
+            table = cached["table"]
+            best = Path(max(table, key=lambda r: float(r["mean_return"]))["path"])
+        else:
+            best, table = select_v1_checkpoint(
+                run_dir, run["algo"], run["env_id"], int(run.get("history", 0)), episodes, first
+            )
+            for row in table:
+                row["wall_minutes"] = _wall_minutes(run_dir, Path(row["path"]))
+            write_json_atomic(cache, {"key": key, "table": table})
         label = f"seed {run['seed']}"
         curves[label] = table
         top = max(table, key=lambda r: float(r["mean_return"]))

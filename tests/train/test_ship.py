@@ -101,3 +101,11 @@ def test_selection_scores_only_checkpoints_from_first(runs: list[Path]) -> None:
     assert [r["timesteps"] for r in table] == [200] and best.name == "model_200_steps.zip"
     _, table = select_v1_checkpoint(runs[0], "sac", "Segway-v1", 0, episodes=2, first=10**9)
     assert [r["timesteps"] for r in table] == [200]  # the last one is always a candidate
+
+
+def test_ship_reuses_a_seed_scored_before(runs: list[Path], tmp_path: Path) -> None:
+    ship("tiny-v1", runs[:1], tmp_path, episodes=2, board_episodes=1, scenarios=("step",))
+    cache = runs[0] / "v1_selection.json"
+    stamp = cache.stat().st_mtime_ns
+    ship("tiny-v1", runs[:1], tmp_path, episodes=2, board_episodes=1, scenarios=("step",))
+    assert cache.stat().st_mtime_ns == stamp
