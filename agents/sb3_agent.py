@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 __all__ = ["ALGORITHMS", "AgentLoadError", "SB3Agent"]
 
 #: Algorithm names accepted in ``run.json`` and by ``segway-train --algo``.
-ALGORITHMS = ("ppo", "sac", "td3", "recurrent_ppo")
+ALGORITHMS = ("ppo", "sac", "td3", "recurrent_ppo", "ars")
 
 
 class AgentLoadError(ValueError):
@@ -39,6 +39,10 @@ def algorithm_class(algo: str) -> Any:
             from sb3_contrib import RecurrentPPO
 
             return RecurrentPPO
+        if algo == "ars":  # augmented random search (sb3-contrib), e.g. with its LinearPolicy
+            from sb3_contrib import ARS
+
+            return ARS
         import stable_baselines3 as sb3
     except ImportError as exc:  # pragma: no cover - depends on the installation
         raise ImportError('learned agents need the train extra: pip install "segway-gym[train]"') from exc

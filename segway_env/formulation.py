@@ -11,7 +11,10 @@ The physics, the reference signals, the disturbances and the evaluator's ``J`` a
   (``y`` the noisy measurements). ``x`` stays in for the track limit.
 - **Reward** ``−reward_scale · c · dt`` (default ``reward_scale = 1 / dt = 100``: ``−c`` per
   control period) and ``−fall_penalty`` on a fall or track exit (default 200, the reward of 2 s
-  at 1 m of position error).
+  at 1 m of position error), plus, with ``fall_cost_rate > 0``, ``reward_scale · fall_cost_rate``
+  per s of the ``horizon`` the fall cut off: with ``fall_cost_rate = 10`` (the evaluator's
+  ``FALL_COST_RATE``) and ``fall_penalty = 0`` the return of an episode of ``horizon`` s is
+  exactly ``−reward_scale · J``, whether or not it falls.
 - **Training references** (:class:`TrainingReferences`): when neither ``reset(options=...)`` nor
   the constructor sets the reference, each episode draws one like the scored ones (steps of
   ±0.2–1.5 m at a random time, held; sines in the trackable band; pulses; holding ``r = 0``),
@@ -27,8 +30,9 @@ in ``o`` resets the ``-v0`` env with the same seed and options, and the observat
 
 Version History
 ---------------
-- v1: error-coordinate observations, reward scale, fall penalty of 2 s of 1 m error, training
-  references drawn like the scored ones, optional domain randomisation (issue 13).
+- v1: error-coordinate observations, reward scale, fall penalty of 2 s of 1 m error (or J's
+  charge for the lost time, ``fall_cost_rate``), training references drawn like the scored ones,
+  optional domain randomisation (issue 13).
 - v0: the paper's formulation (:class:`segway_env.SegwayEnv`), unchanged.
 """
 
@@ -180,18 +184,27 @@ class V1Formulation(gym.Wrapper[ObsArray, NDArray[np.float32], ObsArray, NDArray
         reward_scale: float = DEFAULT_REWARD_SCALE,
         fall_penalty: float = DEFAULT_FALL_PENALTY,
         training_references: TrainingReferences | None = None,
+        fall_cost_rate: float = 0.0,
+        horizon: float = 10.0,
     ) -> None:
         super().__init__(env)
         if not (isinstance(reward_scale, (int, float)) and math.isfinite(reward_scale) and reward_scale > 0):
             raise ValueError(f"reward_scale must be a finite number > 0, got {reward_scale!r}; e.g. 100.0")
         if not (isinstance(fall_penalty, (int, float)) and math.isfinite(fall_penalty) and fall_penalty >= 0):
             raise ValueError(f"fall_penalty must be a finite number >= 0, got {fall_penalty!r}; e.g. 200.0")
+        if not (isinstance(fall_cost_rate, (int, float)) and math.isfinite(fall_cost_rate) and fall_cost_rate >= 0):
+            raise ValueError(
+                f"fall_cost_rate must be a finite number >= 0 (cost per s of lost time), got {fall_cost_rate!r}; "
+                "e.g. 10.0, the evaluator's FALL_COST_RATE"
+            )
         if training_references is not None and not isinstance(training_references, TrainingReferences):
             raise TypeError(f"training_references must be a TrainingReferences or None, got {training_references!r}")
         self.observe = observe
         self.reward_scale = float(reward_scale)
         self.fall_penalty = float(fall_penalty)
         self.training_references = training_references
+        self.fall_cost_rate = float(fall_cost_rate)
+        self.horizon = float(horizon)
         base = env.observation_space
         if not isinstance(base, spaces.Box):
             raise TypeError(f"V1Formulation needs a Box observation space, got {base}")
@@ -220,7 +233,10 @@ class V1Formulation(gym.Wrapper[ObsArray, NDArray[np.float32], ObsArray, NDArray
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsArray, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        shaped = self.reward_scale * float(reward) - (self.fall_penalty if terminated else 0.0)
+        shaped = self.reward_scale * float(reward)
+        if terminated:
+            lost = max(self.horizon - float(info["time"]), 0.0)  # J's charge for the time a fall cuts off
+            shaped -= self.fall_penalty + self.reward_scale * self.fall_cost_rate * lost
         return v1_features(obs, self.observe), shaped, terminated, truncated, info
 
 
@@ -233,6 +249,7 @@ def make_segway_v1(
     reward_scale: float = DEFAULT_REWARD_SCALE,
     fall_penalty: float = DEFAULT_FALL_PENALTY,
     training_references: TrainingReferences | None = _UNSET,
+    fall_cost_rate: float = 0.0,
     randomise: bool = False,
     reference: str | Reference | None = None,
     **v0_kwargs: Any,
@@ -268,4 +285,6 @@ def make_segway_v1(
         reward_scale=reward_scale,
         fall_penalty=fall_penalty,
         training_references=training_references,
+        fall_cost_rate=fall_cost_rate,
+        horizon=float(v0_kwargs.get("horizon", 10.0)),
     )

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from segway_env.disturbances import MassStep, RandomPushes
 from segway_env.env import SegwayEnv
 
-__all__ = ["CHILD_SEED_OFFSET", "FAMILY_NAMES", "VALIDATION_SEED", "FamilyEnv", "board_families"]
+__all__ = ["CHILD_SEED_OFFSET", "FAMILY_NAMES", "VALIDATION_SEED", "FamilyEnv", "board_families", "family_variants"]
 
 ObsArray = NDArray[np.float32]
 #: Child envs are seeded with values at or above this: disjoint from scenario and validation seeds.
@@ -37,16 +37,15 @@ VALIDATION_SEED = 3_000_000
 FAMILY_NAMES = ("nominal", "push", "noise", "delay", "saturation", "mass-step")
 
 
-def board_families(observe: Literal["state", "measured"], **v0_kwargs: Any) -> list[tuple[str, SegwayEnv]]:
-    """``(family, env)`` for every variant of the board's disturbance families, each built with ``v0_kwargs``.
+def family_variants(observe: Literal["state", "measured"]) -> list[tuple[str, dict[str, Any]]]:
+    """``(family, constructor keywords)`` of every variant of the board's disturbance families.
 
     Variants cover and bracket the scored settings: pushes of 150–450 N (scored 200–400 N),
     twice the default sensor noise (the ``noise`` scenario's), delays of 2 and 4 periods, force
-    limits of 175 N and 250 N, and ±40 kg mass steps at 3 s and 5 s.
+    limits of 175 N and 250 N, and ±40 kg mass steps at 3 s and 5 s; ``nominal`` twice.
     """
-    kwargs = {"rider_mass_range": (40.0, 160.0), **v0_kwargs, "observe": observe, "fall_penalty": 0.0}
     noise = (0.01, 0.02, 0.004, 0.02) if observe == "state" else (0.01, 0.004)
-    variants: list[tuple[str, dict[str, Any]]] = [
+    return [
         ("nominal", {}),
         ("nominal", {}),
         ("push", {"pushes": RandomPushes(rate=0.5, force_range=(150.0, 450.0), duration=0.15)}),
@@ -58,6 +57,12 @@ def board_families(observe: Literal["state", "measured"], **v0_kwargs: Any) -> l
         ("mass-step", {"mass_step": MassStep(5.0, 40.0)}),
         ("mass-step", {"mass_step": MassStep(3.0, -40.0)}),
     ]
+
+
+def board_families(observe: Literal["state", "measured"], **v0_kwargs: Any) -> list[tuple[str, SegwayEnv]]:
+    """``(family, env)`` for every variant of :func:`family_variants`, each built with ``v0_kwargs``."""
+    kwargs = {"rider_mass_range": (40.0, 160.0), **v0_kwargs, "observe": observe, "fall_penalty": 0.0}
+    variants = family_variants(observe)
     for _, extra in variants:
         clash = sorted(set(extra) & set(v0_kwargs))
         if clash:

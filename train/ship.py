@@ -53,8 +53,14 @@ def _wall_minutes(run_dir: Path, checkpoint: Path) -> float:
     return (checkpoint.stat().st_mtime - min(starts)) / 60.0
 
 
-def plot_seed_curves(curves: dict[str, list[dict[str, Any]]], target: Path, title: str) -> Path:
-    """Validation return of every seed's checkpoints against env steps and against wall minutes."""
+def plot_seed_curves(
+    curves: dict[str, list[dict[str, Any]]],
+    target: Path,
+    title: str,
+    ylabel: str = "validation return (-v1 suite)",
+    time_label: str = "wall-clock minutes (1 torch thread, nice 10, shared 2-core machine)",
+) -> Path:
+    """Validation score (``mean_return``) of every seed against env steps and against time (``wall_minutes``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -69,9 +75,9 @@ def plot_seed_curves(curves: dict[str, list[dict[str, Any]]], target: Path, titl
         axes[0].plot(steps, ret, "o-", ms=3, label=label)
         axes[1].plot([r["wall_minutes"] for r in rows], ret, "o-", ms=3, label=label)
     axes[0].set_xlabel("environment steps")
-    axes[1].set_xlabel("wall-clock minutes (1 torch thread, nice 10, shared 2-core machine)")
+    axes[1].set_xlabel(time_label)
     for ax in axes:
-        ax.set_ylabel("validation return (-v1 suite)")
+        ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(title)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from agents.linear_policy import LinearPolicyAgent
 from agents.sb3_agent import AgentLoadError, SB3Agent
 
 __all__ = ["ZOO_DIR", "load_zoo_agent", "zoo_names"]
@@ -22,7 +23,7 @@ def zoo_names() -> list[str]:
     return sorted(p.name for p in ZOO_DIR.iterdir() if (p / "run.json").is_file())
 
 
-def load_zoo_agent(name: str) -> SB3Agent:
+def load_zoo_agent(name: str) -> SB3Agent | LinearPolicyAgent:
     """Load the zoo entry ``name`` as an agent."""
     names = zoo_names()
     if name not in names:
@@ -31,4 +32,8 @@ def load_zoo_agent(name: str) -> SB3Agent:
         close = difflib.get_close_matches(name, names, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         raise AgentLoadError(f"no zoo agent {name!r}; shipped: {names}{hint}")
+    from agents.linear_policy import POLICY_FILE
+
+    if (ZOO_DIR / name / POLICY_FILE).is_file():  # a linear policy (train.ars), not an SB3 model
+        return LinearPolicyAgent.load(ZOO_DIR / name, name=name)
     return SB3Agent.load(ZOO_DIR / name, name=name)

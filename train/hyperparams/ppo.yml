@@ -48,3 +48,26 @@ SegwayMeasured-v0:
   max_grad_norm: 0.5
   eval_freq: 250000
   checkpoint_freq: 125000
+
+# PPO on the learnable formulation (segway_env/formulation.py, issue 13): the Segway-v0 settings
+# above on Segway-v1 with every board disturbance family per episode (randomise: true). No
+# training-time evaluator: checkpoints are chosen on the -v1 validation suite (train/validation.py).
+Segway-v1:
+  n_timesteps: !!float 1e6
+  n_envs: 8
+  policy: MlpPolicy
+  normalize: true
+  normalize_kwargs: {gamma: 0.999}
+  env_kwargs: {randomise: true}
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
+  n_steps: 512
+  batch_size: 256
+  gamma: 0.999
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  eval_freq: 0
+  checkpoint_freq: 100000

@@ -1,0 +1,294 @@
+"""``python -m train.ars``: augmented random search (Mania et al. 2018, ARS V2-t) of a linear ``-v1`` policy, batched.
+
+Why: on this shared 2-core machine SB3's SAC ran at ~26 env steps/s and sb3-contrib's ARS at
+~225 (one Python env step and one policy call per step); this search evaluates all its candidate
+policies on the same episodes as rows of the evaluator's batched runner
+(:func:`eval.runner.run_scenario`, native vector envs), so one iteration of ``2·n_delta·episodes``
+ten-second episodes costs about a second of CPU. The objective is the evaluator's own ``J``
+(falls charged as the board charges them), on *training* episodes only:
+
+- every episode draws a disturbance family of the board (:func:`segway_env.randomisation.family_variants`),
+  a rider mass uniform in 40–160 kg, a reference and maybe a large initial tilt
+  (:class:`segway_env.formulation.TrainingReferences`), with a seed ``≥ 2**40`` (no scenario's);
+- checkpoint choice: every ``validate_every`` iterations the current policy runs a validation set
+  drawn the same way from :data:`segway_env.randomisation.VALIDATION_SEED` (seeds 3 000 000 + i);
+  the best mean ``J`` there is the run's policy. The benchmark's scenarios play no part.
+
+The policy is :class:`agents.linear_policy.LinearPolicyAgent`: ``a = clip(w · f / scale)`` on the
+``-v1`` features ``f``; ``scale`` is the running standard deviation of ``f`` over the rollouts
+(ARS V2), frozen at the end. ``--seeds 0 1 2`` trains one run per seed and ships the median seed
+(by validation ``J``) to the zoo with every seed's board score in ``seeds.json``.
+
+Example::
+
+    python -m train.ars --seeds 0 1 2 --iterations 60 --out out/ars --name ars-linear
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from agents.linear_policy import POLICY_FILE, LinearPolicyAgent
+from train.artefacts import git_commit, write_json_atomic
+
+__all__ = ["ARSConfig", "draw_scenario", "main", "train_ars"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ARSConfig:
+    """Search settings: ``n_delta`` directions, the ``n_top`` best kept, step ``learning_rate``, noise ``delta_std``."""
+
+    iterations: int = 60
+    n_delta: int = 8
+    n_top: int = 4
+    learning_rate: float = 0.1
+    delta_std: float = 0.1
+    episodes: int = 6
+    validation_episodes: int = 48
+    validate_every: int = 5
+
+    def __post_init__(self) -> None:
+        for name in ("iterations", "n_delta", "n_top", "episodes", "validation_episodes", "validate_every"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and v >= 1):
+                raise ValueError(f"ARSConfig.{name} must be an integer >= 1, got {v!r}")
+        if self.n_top > self.n_delta:
+            raise ValueError(f"ARSConfig.n_top ({self.n_top}) must be <= n_delta ({self.n_delta})")
+        for name in ("learning_rate", "delta_std"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"ARSConfig.{name} must be a finite number > 0, got {v!r}")
+
+
+def draw_scenario(rng: np.random.Generator, n: int, copies: int, name: str, seed: int | None = None) -> Any:
+    """A :class:`eval.scenarios.Scenario` of ``n`` drawn training episodes, each repeated ``copies`` times.
+
+    Episode ``i`` of copy ``j`` is row ``j·n + i`` of the batched run (the runner keeps episode
+    order). Seeds are ``seed + i`` if given (validation), else ``2**40`` plus a draw of ``rng``.
+    """
+    from eval.scenarios import EpisodeSpec, Scenario
+    from segway_env.formulation import TrainingReferences
+    from segway_env.randomisation import CHILD_SEED_OFFSET, family_variants
+
+    variants = family_variants("state")
+    refs = TrainingReferences()
+    draws = []
+    for i in range(n):
+        family, kwargs = variants[int(rng.integers(len(variants)))]
+        mass = float(rng.uniform(40.0, 160.0))
+        reference, initial = refs.draw(rng)
+        ep_seed = seed + i if seed is not None else CHILD_SEED_OFFSET + int(rng.integers(1 << 32))
+        start = None if initial is None else (initial[0], initial[1], initial[2], initial[3])
+        draws.append((family, kwargs, mass, reference, start, ep_seed))
+    episodes = tuple(
+        EpisodeSpec(
+            seed=ep_seed,
+            rider_mass=mass,
+            reference=ref,
+            condition=f"c{j} e{i} {fam}",
+            initial_state=init,
+            env_kwargs=kw,
+        )
+        for j in range(copies)
+        for i, (fam, kw, mass, ref, init, ep_seed) in enumerate(draws)
+    )
+    return Scenario(name, 1, "training episodes of train.ars (not a benchmark scenario)", episodes, duration=10.0)
+
+
+class _Population:
+    """One linear policy per row block: rows ``j·n … (j+1)·n − 1`` act with ``weights[j]``; logs feature moments."""
+
+    env_id = "Segway-v0"
+    name = "ars-population"
+
+    def __init__(self, weights: FloatArray, n: int, scale: FloatArray) -> None:
+        self.row_weights = np.repeat(weights, n, axis=0)
+        self.scale = scale
+        self.count = 0
+        self.total = np.zeros(6)
+        self.total_sq = np.zeros(6)
+
+    def predict(self, observation: NDArray[Any], state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[NDArray[np.float32], Any]:  # fmt: skip
+        from segway_env.formulation import v1_features
+
+        f = v1_features(observation, "state").astype(np.float64)
+        self.count += len(f)
+        self.total += f.sum(axis=0)
+        self.total_sq += (f * f).sum(axis=0)
+        a = np.clip(np.sum((f / self.scale) * self.row_weights, axis=1), -1.0, 1.0)
+        return a.astype(np.float32)[:, None], None
+
+
+def _mean_costs(weights: FloatArray, scenario: Any, n: int, scale: FloatArray) -> tuple[FloatArray, _Population, int]:
+    """Mean J per policy over its ``n`` episodes, the population (for its moments) and the env steps taken."""
+    from eval.runner import run_scenario
+
+    pop = _Population(weights, n, scale)
+    steps = [0]
+    run = run_scenario(pop, scenario, progress=lambda k: steps.__setitem__(0, steps[0] + k))
+    return run.costs.reshape(len(weights), n).mean(axis=1), pop, steps[0]
+
+
+def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[str, Any]:
+    """One ARS run into ``out`` (``linear_policy.json``, ``run.json``, ``curve.json``); returns ``run.json``."""
+    from segway_env.randomisation import VALIDATION_SEED
+
+    out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng([seed, 2018])
+    validation = draw_scenario(
+        np.random.default_rng(VALIDATION_SEED), cfg.validation_episodes, 1, "ars-validation", seed=VALIDATION_SEED
+    )
+    theta = np.zeros(6)
+    scale = np.ones(6)
+    moments = (0, np.zeros(6), np.zeros(6))
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    env_steps = 0
+    curve: list[dict[str, Any]] = []
+    best: tuple[float, FloatArray, FloatArray, int] = (math.inf, theta.copy(), scale.copy(), 0)
+    for it in range(1, cfg.iterations + 1):
+        deltas = rng.standard_normal((cfg.n_delta, 6))
+        candidates = np.concatenate([theta + cfg.delta_std * deltas, theta - cfg.delta_std * deltas])
+        scenario = draw_scenario(rng, cfg.episodes, 2 * cfg.n_delta, "ars-train")
+        costs, pop, steps = _mean_costs(candidates, scenario, cfg.episodes, scale)
+        env_steps += steps
+        plus, minus = -costs[: cfg.n_delta], -costs[cfg.n_delta :]  # returns = −J
+        top = np.argsort(-np.maximum(plus, minus))[: cfg.n_top]
+        sigma = float(np.std(np.concatenate([plus[top], minus[top]]))) or 1.0
+        theta = theta + cfg.learning_rate / (cfg.n_top * sigma) * ((plus[top] - minus[top]) @ deltas[top])
+        count, total, total_sq = moments[0] + pop.count, moments[1] + pop.total, moments[2] + pop.total_sq
+        moments = (count, total, total_sq)
+        var = total_sq / count - (total / count) ** 2
+        # The policy acts on f / scale; rescale theta with it so the policy itself is unchanged.
+        new_scale = np.sqrt(np.maximum(var, 1e-4))
+        theta = theta * new_scale / scale
+        scale = new_scale
+        row: dict[str, Any] = {
+            "iteration": it,
+            "env_steps": env_steps,
+            "wall_minutes": (time.perf_counter() - wall0) / 60.0,
+            "cpu_minutes": (time.process_time() - cpu0) / 60.0,
+            "train_mean_J": float(costs.mean()),
+        }
+        if it % cfg.validate_every == 0 or it == cfg.iterations:
+            val, _, _ = _mean_costs(theta[None], validation, cfg.validation_episodes, scale)
+            row["validation_J"] = float(val[0])
+            if val[0] < best[0]:
+                best = (float(val[0]), theta.copy(), scale.copy(), it)
+        curve.append(row)
+        log(
+            f"seed {seed} it {it}: train J {row['train_mean_J']:.2f}"
+            + (f", validation J {row['validation_J']:.2f}" if "validation_J" in row else "")
+        )
+        write_json_atomic(out / "curve.json", curve)
+    agent = LinearPolicyAgent(best[1], best[2], "state", name=out.name)
+    write_json_atomic(out / POLICY_FILE, agent.to_dict())
+    run = {
+        "algo": "ars-linear",
+        "env_id": "Segway-v1",
+        "seed": seed,
+        "config": cfg.__dict__,
+        "iterations": cfg.iterations,
+        "timesteps": env_steps,
+        "selected_iteration": best[3],
+        "validation_J": best[0],
+        "wall_seconds": round(time.perf_counter() - wall0, 1),
+        "cpu_seconds": round(time.process_time() - cpu0, 1),
+        "commit": git_commit(),
+    }
+    write_json_atomic(out / "run.json", run)
+    return run
+
+
+def ship_ars(name: str, runs: list[Path], zoo_dir: Path, board_episodes: int | None = None, scenarios: tuple[str, ...] | None = None) -> dict[str, Any]:  # fmt: skip
+    """Ship the median seed by validation ``J`` to ``zoo_dir/name``, with every seed's board row in ``seeds.json``."""
+    import shutil
+
+    from eval.leaderboard import run_leaderboard
+    from eval.scenarios import SCENARIO_NAMES
+    from train.ship import median_seed, plot_seed_curves
+    from train.zoo import write_evaluation
+
+    loaded = {f"seed {json.loads((r / 'run.json').read_text())['seed']}": r for r in runs}
+    runs_json = {k: json.loads((r / "run.json").read_text()) for k, r in loaded.items()}
+    shipped = median_seed({k: -float(v["validation_J"]) for k, v in runs_json.items()})
+    agents = [LinearPolicyAgent.load(r, name=f"{name} ({k})") for k, r in loaded.items()]
+    board = run_leaderboard(
+        agents, scenarios or SCENARIO_NAMES, episodes=board_episodes, frequency=False, progress=False
+    )
+    rows = {row["agent"]: row for row in board.document["rows"]}
+    target = zoo_dir / name
+    target.mkdir(parents=True, exist_ok=True)
+    for file in ("run.json", POLICY_FILE, "curve.json"):
+        shutil.copy2(loaded[shipped] / file, target / file)
+    curves = {}
+    for k, r in loaded.items():
+        pts = [p for p in json.loads((r / "curve.json").read_text()) if "validation_J" in p]
+        curves[k] = [
+            {"timesteps": p["env_steps"], "mean_return": -p["validation_J"], "wall_minutes": p["cpu_minutes"]}
+            for p in pts
+        ]
+    plot_seed_curves(
+        curves,
+        target / "training_curve.png",
+        f"{name}: ARS, linear policy on Segway-v1",
+        ylabel="−J on the validation set (48 episodes)",
+        time_label="CPU minutes of the training process",
+    )
+    seeds = {k: {"run": runs_json[k], "board": rows[f"{name} ({k})"]} for k in loaded}
+    document = {"shipped": shipped, "seeds": seeds, "mrac": rows.get("mrac"), "manifest": board.document["manifest"]}
+    write_json_atomic(target / "seeds.json", document)
+    write_evaluation(
+        target, {**rows[f"{name} ({shipped})"], "agent": name}, int(runs_json[shipped]["timesteps"]), board
+    )
+    return document
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m train.ars", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    p.add_argument("--iterations", type=int, default=ARSConfig.iterations)
+    p.add_argument(
+        "--episodes", type=int, default=ARSConfig.episodes, help="training episodes per candidate and iteration"
+    )
+    p.add_argument("--out", type=Path, required=True, help="one sub-folder seed<k> per seed")
+    p.add_argument("--name", help="ship the median seed to agents/zoo/<name> (default: do not ship)")
+    p.add_argument("--ship-only", action="store_true", help="ship finished runs without training")
+    args = p.parse_args(argv)
+    try:
+        cfg = ARSConfig(iterations=args.iterations, episodes=args.episodes)
+    except ValueError as exc:
+        print(f"train.ars: error: {exc}", file=sys.stderr)
+        return 2
+    runs = [args.out / f"seed{s}" for s in args.seeds]
+    if not args.ship_only:
+        for s, run_dir in zip(args.seeds, runs, strict=True):
+            if (run_dir / "run.json").is_file():
+                print(f"seed {s}: finished before, skipped", file=sys.stderr)
+                continue
+            train_ars(cfg, s, run_dir, log=lambda line: print(line, file=sys.stderr, flush=True))
+    if args.name:
+        from agents.zoo import ZOO_DIR
+
+        doc = ship_ars(args.name, runs, ZOO_DIR)
+        for k, v in doc["seeds"].items():
+            print(f"{k}: validation J {v['run']['validation_J']:.3f}, board score {v['board']['score']}")
+        print(f"shipped {doc['shipped']} as {args.name}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
