@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.linear_policy import POLICY_FILE, LinearPolicyAgent
+from agents.linear_policy import POLICY_FILE, LinearPolicyAgent, feature_dim
 from train.artefacts import git_commit, write_json_atomic
 
 __all__ = ["ARSConfig", "draw_scenario", "main", "train_ars"]
@@ -58,12 +58,18 @@ class ARSConfig:
     episodes: int = 6
     validation_episodes: int = 48
     validate_every: int = 5
+    observe: str = "state"
+    history: int = 0
 
     def __post_init__(self) -> None:
         for name in ("iterations", "n_delta", "n_top", "episodes", "validation_episodes", "validate_every"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise ValueError(f"ARSConfig.{name} must be an integer >= 1, got {v!r}")
+        if self.observe not in ("state", "measured"):
+            raise ValueError(f"ARSConfig.observe must be 'state' or 'measured', got {self.observe!r}")
+        if not (isinstance(self.history, int) and self.history >= 0):
+            raise ValueError(f"ARSConfig.history must be an integer >= 0, got {self.history!r}")
         if self.n_top > self.n_delta:
             raise ValueError(f"ARSConfig.n_top ({self.n_top}) must be <= n_delta ({self.n_delta})")
         for name in ("learning_rate", "delta_std"):
@@ -72,7 +78,9 @@ class ARSConfig:
                 raise ValueError(f"ARSConfig.{name} must be a finite number > 0, got {v!r}")
 
 
-def draw_scenario(rng: np.random.Generator, n: int, copies: int, name: str, seed: int | None = None) -> Any:
+def draw_scenario(
+    rng: np.random.Generator, n: int, copies: int, name: str, seed: int | None = None, observe: Any = "state"
+) -> Any:
     """A :class:`eval.scenarios.Scenario` of ``n`` drawn training episodes, each repeated ``copies`` times.
 
     Episode ``i`` of copy ``j`` is row ``j·n + i`` of the batched run (the runner keeps episode
@@ -82,7 +90,7 @@ def draw_scenario(rng: np.random.Generator, n: int, copies: int, name: str, seed
     from segway_env.formulation import TrainingReferences
     from segway_env.randomisation import CHILD_SEED_OFFSET, family_variants
 
-    variants = family_variants("state")
+    variants = family_variants(observe)
     refs = TrainingReferences()
     draws = []
     for i in range(n):
@@ -104,38 +112,42 @@ def draw_scenario(rng: np.random.Generator, n: int, copies: int, name: str, seed
         for j in range(copies)
         for i, (fam, kw, mass, ref, init, ep_seed) in enumerate(draws)
     )
-    return Scenario(name, 1, "training episodes of train.ars (not a benchmark scenario)", episodes, duration=10.0)
+    return Scenario(
+        name,
+        1,
+        "training episodes of train.ars (not a benchmark scenario)",
+        episodes,
+        duration=10.0,
+        observes=(observe,),
+    )
 
 
-class _Population:
+class _Population(LinearPolicyAgent):
     """One linear policy per row block: rows ``j·n … (j+1)·n − 1`` act with ``weights[j]``; logs feature moments."""
 
-    env_id = "Segway-v0"
-    name = "ars-population"
-
-    def __init__(self, weights: FloatArray, n: int, scale: FloatArray) -> None:
-        self.row_weights = np.repeat(weights, n, axis=0)
-        self.scale = scale
+    def __init__(self, weights: FloatArray, n: int, scale: FloatArray, observe: Any, history: int) -> None:
+        super().__init__(np.repeat(weights, n, axis=0), scale, observe, "ars-population", history)
         self.count = 0
-        self.total = np.zeros(6)
-        self.total_sq = np.zeros(6)
+        self.total = np.zeros(len(scale))
+        self.total_sq = np.zeros(len(scale))
 
-    def predict(self, observation: NDArray[Any], state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[NDArray[np.float32], Any]:  # fmt: skip
-        from segway_env.formulation import v1_features
+    def act(self, features: NDArray[np.float64]) -> NDArray[np.float32]:
+        self.count += len(features)
+        self.total += features.sum(axis=0)
+        self.total_sq += (features * features).sum(axis=0)
+        a: NDArray[np.float32] = np.clip(np.sum((features / self.scale) * self.weights, axis=1), -1.0, 1.0).astype(
+            np.float32
+        )
+        return a[:, None]
 
-        f = v1_features(observation, "state").astype(np.float64)
-        self.count += len(f)
-        self.total += f.sum(axis=0)
-        self.total_sq += (f * f).sum(axis=0)
-        a = np.clip(np.sum((f / self.scale) * self.row_weights, axis=1), -1.0, 1.0)
-        return a.astype(np.float32)[:, None], None
 
-
-def _mean_costs(weights: FloatArray, scenario: Any, n: int, scale: FloatArray) -> tuple[FloatArray, _Population, int]:
+def _mean_costs(
+    weights: FloatArray, scenario: Any, n: int, scale: FloatArray, observe: Any, history: int
+) -> tuple[FloatArray, _Population, int]:
     """Mean J per policy over its ``n`` episodes, the population (for its moments) and the env steps taken."""
     from eval.runner import run_scenario
 
-    pop = _Population(weights, n, scale)
+    pop = _Population(weights, n, scale, observe, history)
     steps = [0]
     run = run_scenario(pop, scenario, progress=lambda k: steps.__setitem__(0, steps[0] + k))
     return run.costs.reshape(len(weights), n).mean(axis=1), pop, steps[0]
@@ -148,20 +160,26 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
     out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng([seed, 2018])
     validation = draw_scenario(
-        np.random.default_rng(VALIDATION_SEED), cfg.validation_episodes, 1, "ars-validation", seed=VALIDATION_SEED
+        np.random.default_rng(VALIDATION_SEED),
+        cfg.validation_episodes,
+        1,
+        "ars-validation",
+        seed=VALIDATION_SEED,
+        observe=cfg.observe,
     )
-    theta = np.zeros(6)
-    scale = np.ones(6)
-    moments = (0, np.zeros(6), np.zeros(6))
+    dim = feature_dim(cfg.observe, cfg.history)  # type: ignore[arg-type]
+    theta = np.zeros(dim)
+    scale = np.ones(dim)
+    moments = (0, np.zeros(dim), np.zeros(dim))
     wall0, cpu0 = time.perf_counter(), time.process_time()
     env_steps = 0
     curve: list[dict[str, Any]] = []
     best: tuple[float, FloatArray, FloatArray, int] = (math.inf, theta.copy(), scale.copy(), 0)
     for it in range(1, cfg.iterations + 1):
-        deltas = rng.standard_normal((cfg.n_delta, 6))
+        deltas = rng.standard_normal((cfg.n_delta, dim))
         candidates = np.concatenate([theta + cfg.delta_std * deltas, theta - cfg.delta_std * deltas])
-        scenario = draw_scenario(rng, cfg.episodes, 2 * cfg.n_delta, "ars-train")
-        costs, pop, steps = _mean_costs(candidates, scenario, cfg.episodes, scale)
+        scenario = draw_scenario(rng, cfg.episodes, 2 * cfg.n_delta, "ars-train", observe=cfg.observe)
+        costs, pop, steps = _mean_costs(candidates, scenario, cfg.episodes, scale, cfg.observe, cfg.history)
         env_steps += steps
         plus, minus = -costs[: cfg.n_delta], -costs[cfg.n_delta :]  # returns = −J
         top = np.argsort(-np.maximum(plus, minus))[: cfg.n_top]
@@ -182,7 +200,7 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
             "train_mean_J": float(costs.mean()),
         }
         if it % cfg.validate_every == 0 or it == cfg.iterations:
-            val, _, _ = _mean_costs(theta[None], validation, cfg.validation_episodes, scale)
+            val, _, _ = _mean_costs(theta[None], validation, cfg.validation_episodes, scale, cfg.observe, cfg.history)
             row["validation_J"] = float(val[0])
             if val[0] < best[0]:
                 best = (float(val[0]), theta.copy(), scale.copy(), it)
@@ -192,11 +210,11 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
             + (f", validation J {row['validation_J']:.2f}" if "validation_J" in row else "")
         )
         write_json_atomic(out / "curve.json", curve)
-    agent = LinearPolicyAgent(best[1], best[2], "state", name=out.name)
+    agent = LinearPolicyAgent(best[1], best[2], cfg.observe, out.name, cfg.history)  # type: ignore[arg-type]
     write_json_atomic(out / POLICY_FILE, agent.to_dict())
     run = {
         "algo": "ars-linear",
-        "env_id": "Segway-v1",
+        "env_id": "Segway-v1" if cfg.observe == "state" else "SegwayMeasured-v1",
         "seed": seed,
         "config": cfg.__dict__,
         "iterations": cfg.iterations,
@@ -264,12 +282,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--episodes", type=int, default=ARSConfig.episodes, help="training episodes per candidate and iteration"
     )
+    p.add_argument("--measured", action="store_true", help="SegwayMeasured-v1 (noisy x, θ) instead of Segway-v1")
+    p.add_argument("--history", type=int, default=0, help="steps of feature and action history (default 0)")
     p.add_argument("--out", type=Path, required=True, help="one sub-folder seed<k> per seed")
     p.add_argument("--name", help="ship the median seed to agents/zoo/<name> (default: do not ship)")
     p.add_argument("--ship-only", action="store_true", help="ship finished runs without training")
     args = p.parse_args(argv)
     try:
-        cfg = ARSConfig(iterations=args.iterations, episodes=args.episodes)
+        cfg = ARSConfig(
+            iterations=args.iterations,
+            episodes=args.episodes,
+            observe="measured" if args.measured else "state",
+            history=args.history,
+        )
     except ValueError as exc:
         print(f"train.ars: error: {exc}", file=sys.stderr)
         return 2

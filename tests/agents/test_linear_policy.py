@@ -40,3 +40,17 @@ def test_round_trip_and_bad_inputs(tmp_path: Path) -> None:
     (tmp_path / POLICY_FILE).write_text("{}")
     with pytest.raises(ValueError, match="not a linear policy"):
         LinearPolicyAgent.load(tmp_path)
+
+
+def test_history_policy_keeps_features_and_actions_in_state() -> None:
+    from segway_env.history import history_features, history_push, history_reset
+
+    agent = LinearPolicyAgent(np.linspace(-1, 1, 10), np.ones(10), "measured", history=2)
+    o1 = np.array([[0.1, 0.01, 0.0, 0.0]], dtype=np.float32)
+    o2 = np.array([[0.2, 0.02, 0.5, 0.1]], dtype=np.float32)
+    a1, state = agent.predict(o1, episode_start=np.ones(1, dtype=bool))
+    a2, state = agent.predict(o2, state=state, episode_start=np.zeros(1, dtype=bool))
+    hist = history_push(history_reset(v1_features(o1, "measured"), 2), v1_features(o2, "measured"), a1)
+    assert np.allclose(a2[:, 0], np.clip(history_features(hist).astype(np.float64) @ agent.weights, -1, 1))
+    with pytest.raises(ValueError, match="history"):
+        LinearPolicyAgent(np.ones(10), np.ones(10), "measured", history=-1)

@@ -50,3 +50,11 @@ def test_tiny_runs_ship_the_median_seed(tmp_path: Path) -> None:
     assert agent.env_id == "Segway-v0"
     assert (entry / "training_curve.png").stat().st_size > 1000
     assert json.loads((entry / "evaluation.json").read_text())["agent"]["agent"] == "tiny-ars"
+
+
+def test_a_history_policy_on_the_measured_formulation_trains(tmp_path: Path) -> None:
+    cfg = ARSConfig(iterations=1, n_delta=1, n_top=1, episodes=1, validation_episodes=2, observe="measured", history=2)
+    run = train_ars(cfg, 0, tmp_path, log=lambda _line: None)
+    agent = LinearPolicyAgent.load(tmp_path)
+    assert run["env_id"] == "SegwayMeasured-v1"
+    assert agent.env_id == "SegwayMeasured-v0" and agent.history == 2 and agent.weights.shape == (10,)
