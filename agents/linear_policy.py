@@ -116,7 +116,11 @@ class LinearPolicyAgent:
         try:
             data = json.loads(path.read_text())
             return cls(
-                np.asarray(data["weights"]), np.asarray(data["scale"]), data["observe"], name or path.parent.name
+                np.asarray(data["weights"]),
+                np.asarray(data["scale"]),
+                data["observe"],
+                name or path.parent.name,
+                int(data.get("history", 0)),
             )
         except (json.JSONDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"{path} is not a linear policy ({type(exc).__name__}: {exc})") from exc
