@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import sys
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,6 +26,7 @@ __all__ = ["main", "step_table"]
 
 def step_table(agents: list[str], masses: list[float], episodes: int) -> list[dict[str, Any]]:
     """One row per (agent, mass): mean J, its std over episodes, the number of falls, the ratio to ``agents[0]``."""
+    from agents.linear_policy import POLICY_FILE, LinearPolicyAgent
     from eval.registry import resolve_agent
     from eval.runner import run_scenario
     from eval.scenarios import get_scenario, scenario_with_episodes
@@ -39,7 +41,11 @@ def step_table(agents: list[str], masses: list[float], episodes: int) -> list[di
     rows: list[dict[str, Any]] = []
     reference: dict[str, float] = {}
     for name in agents:
-        run = run_scenario(resolve_agent(name), scenario)
+        if (Path(name) / POLICY_FILE).is_file():  # a train.ars run directory
+            agent: Any = LinearPolicyAgent.load(name)
+        else:
+            agent = resolve_agent(name)
+        run = run_scenario(agent, scenario)
         for cond in sorted(wanted, key=lambda c: float(c.split("=")[1].split()[0])):
             eps = [e for e in run.episodes if e.spec.condition == cond]
             costs = np.asarray([float(e.metrics["J"]) for e in eps])
@@ -62,7 +68,10 @@ def step_table(agents: list[str], masses: list[float], episodes: int) -> list[di
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m train.step_check", description=__doc__)
     p.add_argument(
-        "--agents", nargs="+", required=True, help="agents (registered names or run dirs); first = reference"
+        "--agents",
+        nargs="+",
+        required=True,
+        help="agents (registered names, run dirs, train.ars run dirs); first = reference",
     )
     p.add_argument("--masses", nargs="+", type=float, default=[60.0, 100.0, 140.0], help="rider masses, kg")
     p.add_argument("--episodes", type=int, default=8, help="seeds per mass (default 8)")

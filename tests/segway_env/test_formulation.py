@@ -148,3 +148,24 @@ def test_v0_is_registered_unchanged_and_not_flagged_out_of_date() -> None:
     code = "import gymnasium as gym, segway_env; gym.make('Segway-v0'); gym.make('SegwayMeasured-v0')"
     done = subprocess.run([sys.executable, "-W", "default", "-c", code], capture_output=True, text=True, check=True)
     assert "out of date" not in done.stderr
+
+
+def test_j_consistent_fall_cost_makes_the_return_minus_100_j() -> None:
+    """fall_cost_rate=10 (eval.metrics.FALL_COST_RATE), fall_penalty=0: return = −100 · J, fall or not."""
+    from eval.metrics import FALL_COST_RATE
+
+    env = gym.make("Segway-v1", fall_cost_rate=FALL_COST_RATE, fall_penalty=0.0, reference=StepReference(1.0))
+    env.reset(seed=0, options={"initial_state": [0.0, 0.0, 0.3, 1.0]})
+    total, cost_j, steps = 0.0, 0.0, 0
+    for _ in range(1000):
+        _, rew, terminated, _, info = env.step(np.array([0.0], dtype=np.float32))
+        total += float(rew)
+        cost_j += 0.01 * sum(info["cost"].values())
+        steps += 1
+        if terminated:
+            break
+    assert terminated and steps < 1000
+    j = cost_j + (1000 - steps) * 0.01 * FALL_COST_RATE
+    assert total == pytest.approx(-100.0 * j, rel=1e-9)
+    with pytest.raises(ValueError, match="fall_cost_rate"):
+        gym.make("Segway-v1", fall_cost_rate=-1.0)
