@@ -2,8 +2,10 @@
 
 Each entry ``agents/zoo/<name>/`` holds ``model.zip``, ``vecnormalize.pkl`` (if trained with
 normalisation), ``run.json`` (algo, env id, seed, steps, wall time, commit, packages),
-``config.yaml``, ``training_curve.png`` and ``evaluation.json``. ``make zoo`` re-trains every entry
-with the recipe in ``agents/zoo/RECIPE.md``.
+``config.yaml``, ``training_curve.png`` and ``evaluation.json``; a linear-policy entry
+(:mod:`train.ars`) holds ``linear_policy.json`` instead of the model and statistics, and ``-v1``
+entries add ``seeds.json`` (every seed's board row). ``make zoo`` re-trains the ``-v0`` entries;
+``agents/zoo/RECIPE.md`` has the commands of every entry.
 """
 
 from __future__ import annotations
