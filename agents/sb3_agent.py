@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ALGORITHMS", "AgentLoadError", "SB3Agent"]
+__all__ = ["ALGORITHMS", "AgentLoadError", "SB3Agent", "load_model", "model_algorithm", "run_directory_of"]
 
 #: Algorithm names accepted in ``run.json`` and by ``segway-train --algo``.
 ALGORITHMS = ("ppo", "sac", "td3", "recurrent_ppo")
@@ -64,6 +64,104 @@ def _read_run(directory: Path) -> dict[str, Any]:
     return dict(run)
 
 
+#: The policy class an SB3 model file stores, by module, and the algorithm that writes it.
+_POLICY_MODULES = {
+    "stable_baselines3.common.policies": "ppo",  # ActorCriticPolicy (also A2C's)
+    "stable_baselines3.sac.policies": "sac",
+    "stable_baselines3.td3.policies": "td3",
+    "sb3_contrib.common.recurrent.policies": "recurrent_ppo",
+}
+
+
+def model_algorithm(path: Path) -> str | None:
+    """The algorithm that wrote the SB3 model file ``path`` (``None`` if its policy is not one of ours).
+
+    Raises :class:`AgentLoadError` for a file that is not a complete SB3 zip archive (truncated
+    downloads and interrupted copies fail here, not inside torch).
+    """
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = set(archive.namelist())
+            if not {"data", "policy.pth"} <= names:
+                raise AgentLoadError(
+                    f"{path} is incomplete or not an SB3 model (it lacks 'data' or 'policy.pth': a truncated copy?); "
+                    "copy or download it again, or pass the model.zip that segway-train or SB3's model.save() wrote"
+                )
+            broken = archive.testzip()
+            if broken is not None:
+                raise AgentLoadError(
+                    f"{path} is corrupt (member {broken!r} fails its CRC check); copy or download it again"
+                )
+            data = json.loads(archive.read("data"))
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError) as exc:
+        if isinstance(exc, AgentLoadError):
+            raise
+        raise AgentLoadError(
+            f"{path} is not a loadable SB3 model: truncated or not a zip file ({type(exc).__name__}: {exc}); "
+            "copy or download it again, or re-run segway-train"
+        ) from exc
+    policy = data.get("policy_class") if isinstance(data, dict) else None
+    module = policy.get("__module__") if isinstance(policy, dict) else None
+    return _POLICY_MODULES.get(str(module))
+
+
+def load_model(path: Path, algo: str, source: Path | str = "run.json") -> Any:
+    """Load the SB3 model file ``path`` as ``algo``; a file written by another algorithm is a named error."""
+    found = model_algorithm(path)
+    if found is not None and found != algo:
+        raise AgentLoadError(
+            f"{source} names the algorithm {algo!r}, but {path} was written by {found!r}; "
+            f'set "algo": "{found}" in run.json'
+        )
+    try:
+        return algorithm_class(algo).load(path, device="cpu")
+    except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as exc:
+        raise AgentLoadError(f"{path} is not a loadable {algo} model ({type(exc).__name__}: {exc})") from exc
+    except (AssertionError, TypeError, AttributeError) as exc:  # SB3's symptoms of a mismatched or damaged file
+        raise AgentLoadError(
+            f"{path} could not be loaded as {algo} ({type(exc).__name__}: {exc}); check run.json's algo and the file"
+        ) from exc
+
+
+def run_directory_of(path: Path) -> Path | None:
+    """The run directory to load instead of the bare model file ``path``, if statistics lie beside it.
+
+    A model trained with ``VecNormalize`` scores wrongly without its statistics, so a model file
+    with ``vecnormalize*.pkl`` beside it is never loaded bare: ``DIR/model.zip`` with
+    ``DIR/vecnormalize.pkl`` and ``DIR/run.json`` gives ``DIR`` (loaded with its statistics); any other
+    such file is refused with the commands that load it correctly. ``None``: nothing beside it.
+    """
+    folder = path.parent
+    stats = sorted(folder.glob("vecnormalize*.pkl"))
+    if not stats:
+        return None
+    if path.name == "model.zip" and (folder / "vecnormalize.pkl").is_file() and (folder / "run.json").is_file():
+        return folder
+    algo = model_algorithm(path) or "ppo"
+    run = json.dumps({"algo": algo, "env_id": "Segway-v0"})
+    if path.name == "model.zip" and (folder / "vecnormalize.pkl").is_file():  # only run.json is missing
+        raise AgentLoadError(
+            f"{path} has its normalisation statistics beside it (vecnormalize.pkl) but no run.json, so it cannot be "
+            "loaded with them, and scored without them its numbers would be wrong. Write run.json, then load the "
+            f"folder:\n  echo '{run}' > {folder}/run.json   # env_id: SegwayMeasured-v0 for a measured-output model\n"
+            f"  segway-eval --agent {folder} ..."
+        )
+    match = [p for p in stats if p.name == "vecnormalize.pkl" or _same_steps(p, path)]
+    pkl = match[0] if match else stats[0]
+    raise AgentLoadError(
+        f"{path} has observation-normalisation statistics beside it ({pkl.name}); scored without them its numbers "
+        "would be wrong, and a bare model file cannot carry them. Load it as a run directory:\n"
+        f"  mkdir -p {folder}/agent && cp {path} {folder}/agent/model.zip && cp {pkl} {folder}/agent/vecnormalize.pkl\n"
+        f"  echo '{run}' > {folder}/agent/run.json   # env_id: SegwayMeasured-v0 for a measured-output model\n"
+        f"  segway-eval --agent {folder}/agent ..."
+    )
+
+
+def _same_steps(pkl: Path, model: Path) -> bool:
+    digits = "".join(c for c in model.stem if c.isdigit())
+    return bool(digits) and digits == "".join(c for c in pkl.stem if c.isdigit())
+
+
 class SB3Agent:
     """A trained SB3 model as an agent; build it with :meth:`load`.
 
@@ -101,13 +199,7 @@ class SB3Agent:
         model_path = directory / "model.zip"
         if not model_path.is_file():
             raise AgentLoadError(f"{model_path} is missing; the run saved no final model (see its checkpoints/)")
-        algo_cls = algorithm_class(run["algo"])
-        try:
-            model = algo_cls.load(model_path, device="cpu")
-        except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as exc:
-            raise AgentLoadError(
-                f"{model_path} is not a loadable {run['algo']} model ({type(exc).__name__}: {exc})"
-            ) from exc
+        model = load_model(model_path, run["algo"], source=directory / "run.json")
         normalizer = None
         vn_path = directory / "vecnormalize.pkl"
         if vn_path.is_file():

@@ -12,21 +12,12 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from eval.cli_checks import int_option, prepare_output_dir
 from eval.leaderboard import run_leaderboard, write_board
 from eval.registry import agent_names
 from eval.scenarios import SCENARIO_NAMES, get_scenario
 
 __all__ = ["eval_main", "leaderboard_main"]
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--episodes must be an integer >= 1, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"--episodes must be >= 1, got {v}")
-    return v
 
 
 def _print_summary(document: dict[str, Any], out: str, plots: bool = True) -> None:
@@ -59,13 +50,17 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
         "--scenarios", nargs="+", default=list(SCENARIO_NAMES), metavar="NAME", help="scenarios (default: all)"
     )
     parser.add_argument(
-        "--episodes", type=_positive_int, default=None, help="seeds per condition (default: each scenario's)"
+        "--episodes",
+        type=int_option("--episodes", 1),
+        default=None,
+        help="seeds per condition (default: each scenario's)",
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--no-frequency", action="store_true", help="skip the frequency analysis")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     try:
+        prepare_output_dir(args.out)  # before minutes of evaluation, not after
         for s in args.scenarios:
             get_scenario(s)
         board = run_leaderboard(
@@ -99,12 +94,13 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
         "(optionally algo:path.zip) or module:attribute naming an object with predict()",
     )
     parser.add_argument("--scenario", required=True, help=f"one of {', '.join(SCENARIO_NAMES)}, or 'all'")
-    parser.add_argument("--episodes", type=_positive_int, default=None, help="seeds per condition")
+    parser.add_argument("--episodes", type=int_option("--episodes", 1), default=None, help="seeds per condition")
     parser.add_argument("--out", required=True, help="output folder (created)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     try:
+        prepare_output_dir(args.out)  # before minutes of evaluation, not after
         scenarios = list(SCENARIO_NAMES) if args.scenario == "all" else [get_scenario(args.scenario).name]
         board = run_leaderboard(
             [args.agent],

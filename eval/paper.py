@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 import segway_env  # noqa: F401 - registers the env ids
 from baselines import LQRAgent, MRACAgent, ObserverLQRAgent, PIDAgent, closed_loop, rollout, step_metrics
 from baselines.rollout import Episode
+from eval.cli_checks import OutputPathError, prepare_output_dir
 from eval.frequency import hinf_norm, reference_transfer
 from segway_env import SegwayParams
 from segway_env.dynamics import OUTPUT_MATRIX, linearize, rk4_step
@@ -611,6 +612,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--out", default="figs", help="directory to write the PNG figures and paper_check.md into")
     args = parser.parse_args(argv)
+    try:
+        prepare_output_dir(args.out)  # before the figures are computed, not after
+    except OutputPathError as exc:
+        parser.exit(2, f"segway-paper: error: {exc}\n")
     claims = reproduce(args.out)
     print(f"wrote {len(FIGURES)} figures and paper_check.md ({len(claims)} claims) to {args.out}")
     for c in claims:

@@ -191,6 +191,10 @@ def _load_sb3(spec: str) -> Any:
     path = Path(path_str)
     if not path.is_file():
         raise FileNotFoundError(f"SB3 model file {str(path)!r} does not exist; check the path passed to --agent")
+    from agents.sb3_agent import SB3Agent, run_directory_of
+
+    if (run_dir := run_directory_of(path)) is not None:  # never score a model without its VecNormalize statistics
+        return SB3Agent.load(run_dir)
     try:
         import sb3_contrib
         import stable_baselines3

@@ -29,6 +29,7 @@ __all__ = ["build_parser", "families_from_args", "main"]
 
 def build_parser() -> argparse.ArgumentParser:
     from agents.sb3_agent import ALGORITHMS
+    from eval.cli_checks import SEED_MAX, int_option
     from eval.leaderboard import DEFAULT_AGENTS
 
     p = argparse.ArgumentParser(
@@ -37,9 +38,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--algos", nargs="+", choices=ALGORITHMS, default=[], help="algorithms to train")
     p.add_argument("--zoo", action="store_true", help="add the zoo's recipes (train.zoo.ZOO) as families")
     p.add_argument("--env", default="Segway-v0", help="env id for --algos (default Segway-v0)")
-    p.add_argument("--seeds", nargs="+", type=int, required=True, help="training seeds, e.g. 0 1 2 3 4")
-    p.add_argument("--timesteps", type=int, help="env steps per trial (default: each config's n_timesteps)")
-    p.add_argument("--n-envs", type=int, help="parallel envs per trial (default: the config's)")
+    p.add_argument(
+        "--seeds",
+        nargs="+",
+        type=int_option("--seeds", 0, SEED_MAX),
+        required=True,
+        help="training seeds, e.g. 0 1 2 3 4",
+    )
+    p.add_argument(
+        "--timesteps",
+        type=int_option("--timesteps", 1),
+        help="env steps per trial (default: each config's n_timesteps)",
+    )
+    p.add_argument("--n-envs", type=int_option("--n-envs", 1), help="parallel envs per trial (default: the config's)")
     p.add_argument("--hyperparams", nargs="*", default=[], metavar="KEY=VALUE", help="overrides for every family")
     p.add_argument(
         "--grid",
@@ -49,7 +60,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="hyperparameter grid: one family per combination, e.g. learning_rate=1e-3,3e-4",
     )
     p.add_argument("--scenarios", nargs="+", help="evaluator scenarios (default: every scenario)")
-    p.add_argument("--episodes", type=int, help="seeds per condition in every scenario (default: the scenario's)")
+    p.add_argument(
+        "--episodes",
+        type=int_option("--episodes", 1),
+        help="seeds per condition in every scenario (default: the scenario's)",
+    )
     p.add_argument(
         "--baselines",
         nargs="*",
@@ -58,8 +73,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--backend", choices=("local", "ray", "inline"), default="local", help="where trials run")
     p.add_argument("--address", help="Ray cluster address for --backend ray (e.g. auto, ray://head:10001)")
-    p.add_argument("--workers", type=int, help="local pool size / CPUs of a local Ray instance (default: all cores)")
-    p.add_argument("--retries", type=int, default=1, help="retry rounds for failed trials (default 1)")
+    p.add_argument(
+        "--workers",
+        type=int_option("--workers", 1),
+        help="local pool size / CPUs of a local Ray instance (default: all cores)",
+    )
+    p.add_argument(
+        "--retries", type=int_option("--retries", 0), default=1, help="retry rounds for failed trials (default 1)"
+    )
     p.add_argument("--out", type=Path, required=True, help="sweep folder")
     p.add_argument("--no-plot", action="store_true", help="skip sweep.png")
     return p
@@ -109,6 +130,9 @@ def main(argv: list[str] | None = None) -> int:
         print(line, file=sys.stderr, flush=True)
 
     try:
+        from eval.cli_checks import prepare_output_dir
+
+        prepare_output_dir(args.out)  # before any trial runs, not after
         spec = SweepSpec(
             families=tuple(families_from_args(args)),
             seeds=tuple(args.seeds),

@@ -53,6 +53,13 @@ class SweepSpec:
             raise ValueError("seeds must not be empty: give at least one seed (--seeds 0 1 2)")
         if len(set(self.seeds)) != len(self.seeds):
             raise ValueError(f"seeds must be distinct, got {list(self.seeds)}")
+        from train.hyperparam_checks import as_integer
+
+        for seed in self.seeds:  # numpy integers are integers, booleans are not
+            n = as_integer(seed)
+            if n is None or not 0 <= n < 2**32 or isinstance(seed, float):
+                raise ValueError(f"seeds must be integers in [0, 2**32 - 1], got {seed!r}; pass e.g. --seeds 0 1 2")
+        object.__setattr__(self, "seeds", tuple(int(seed) for seed in self.seeds))  # plain ints: JSON-safe
         if not self.scenarios:
             raise ValueError("scenarios must not be empty (--scenarios step push ...)")
         if self.episodes is not None and not (isinstance(self.episodes, int) and self.episodes >= 1):

@@ -27,6 +27,7 @@ from typing import Any
 import yaml
 
 from agents.sb3_agent import ALGORITHMS, algorithm_class
+from eval.cli_checks import SEED_MAX, int_option, prepare_output_dir
 from train.artefacts import git_commit, package_versions, write_json_atomic, write_text_atomic
 from train.config import TrainConfig, load_config, parse_overrides, resolve_hyperparams
 
@@ -247,16 +248,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--algo", required=True, choices=ALGORITHMS, help="learning algorithm")
     p.add_argument("--env", default="Segway-v0", help="env id (default Segway-v0)")
-    p.add_argument("--timesteps", type=int, help="total env steps (default: the config's n_timesteps)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the envs and the model (default 0)")
-    p.add_argument("--n-envs", type=int, help="parallel envs (default: the config's n_envs)")
+    p.add_argument(
+        "--timesteps", type=int_option("--timesteps", 1), help="total env steps (default: the config's n_timesteps)"
+    )
+    p.add_argument(
+        "--seed", type=int_option("--seed", 0, SEED_MAX), default=0, help="seed of the envs and the model (default 0)"
+    )
+    p.add_argument("--n-envs", type=int_option("--n-envs", 1), help="parallel envs (default: the config's n_envs)")
     p.add_argument("--out", type=Path, required=True, help="run directory")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its newest checkpoint")
     p.add_argument("--config", type=Path, help="YAML file keyed by env id (default train/hyperparams/<algo>.yml)")
     p.add_argument(
         "--hyperparams", nargs="*", default=[], metavar="KEY=VALUE", help="overrides, e.g. learning_rate=1e-3"
     )
-    p.add_argument("--eval-freq", type=int, help="env steps between evaluator scores (0: none)")
+    p.add_argument(
+        "--eval-freq", type=int_option("--eval-freq", 0), help="env steps between evaluator scores (0: none)"
+    )
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return p
 
@@ -273,7 +280,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.eval_freq is not None:
             overrides["eval_freq"] = args.eval_freq
         cfg = cfg.with_overrides(**overrides)
-    except (ValueError, FileNotFoundError) as exc:
+        prepare_output_dir(args.out)  # before training, not after it
+    except (ValueError, TypeError, FileNotFoundError) as exc:
         print(f"segway-train: error: {exc}", file=sys.stderr)
         return 2
     command = shlex.join(["segway-train", *(argv if argv is not None else sys.argv[1:])])

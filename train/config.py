@@ -30,12 +30,27 @@ from typing import Any
 import yaml
 
 from agents.sb3_agent import ALGORITHMS, algorithm_class
+from train.hyperparam_checks import (
+    HyperparameterError,
+    HyperparameterTypeError,
+    as_integer,
+    check_hyperparameter,
+    check_normalize_kwargs,
+)
 
 __all__ = ["HYPERPARAMS_DIR", "TrainConfig", "load_config", "parse_overrides", "resolve_hyperparams"]
 
 HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 _ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 _SCHEDULED = ("learning_rate", "clip_range")
+#: Integer fields of :class:`TrainConfig`: name, smallest value, meaning.
+_COUNTS = (
+    ("n_timesteps", 1, "environment steps"),
+    ("n_envs", 1, "parallel envs"),
+    ("history", 0, "steps of observation history"),
+    ("eval_freq", 0, "environment steps"),
+    ("checkpoint_freq", 0, "environment steps"),
+)
 
 
 def _did_you_mean(word: str, options: list[str]) -> str:
@@ -97,20 +112,38 @@ class TrainConfig:
             raise ValueError(
                 f"algo must be one of {ALGORITHMS}, got {self.algo!r}{_did_you_mean(self.algo, list(ALGORITHMS))}"
             )
-        for name in ("n_timesteps", "n_envs"):
+        for name, low, what in _COUNTS:
             value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-        if not (isinstance(self.history, int) and self.history >= 0):
-            raise ValueError(f"history must be an integer >= 0 (steps of observation history), got {self.history!r}")
-        for name in ("eval_freq", "checkpoint_freq"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 0):
-                raise ValueError(f"{name} must be an integer >= 0 (environment steps), got {value!r}")
+            number = as_integer(value)
+            if number is None or number < low:
+                cls = HyperparameterTypeError if number is None else HyperparameterError
+                raise cls(
+                    f"{name} must be an integer >= {low}, got {value!r} (it counts {what}); fix it in the config or on the command line"
+                )
+            object.__setattr__(self, name, number)  # numpy integers and 1e6-style floats become ints
+        if not isinstance(self.normalize, bool):
+            raise HyperparameterTypeError(
+                f"normalize must be true or false, got {self.normalize!r}; fix it in the config"
+            )
+        object.__setattr__(self, "normalize_kwargs", check_normalize_kwargs(self.normalize_kwargs))
+        if self.normalize_kwargs and not self.normalize:
+            raise HyperparameterError(
+                "normalize_kwargs is set but normalize is false; set normalize: true or drop them"
+            )
+        for name in ("env_kwargs", "policy_kwargs", "hyperparams"):
+            if not isinstance(getattr(self, name), dict):
+                raise HyperparameterTypeError(f"{name} must be a mapping, got {getattr(self, name)!r}; fix the config")
         act = self.policy_kwargs.get("activation_fn")
         if act is not None and act not in _ACTIVATIONS:
             raise ValueError(f"policy_kwargs.activation_fn must be one of {_ACTIVATIONS}, got {act!r}")
-        resolve_hyperparams(self.algo, self.hyperparams)  # validates names and schedules
+        resolve_hyperparams(self.algo, self.hyperparams)  # validates names, types, ranges and schedules
+        batch, steps = self.hyperparams.get("batch_size"), self.hyperparams.get("n_steps")
+        if self.algo in ("ppo", "recurrent_ppo") and batch is not None and steps is not None:
+            if int(batch) > int(steps) * self.n_envs:
+                raise HyperparameterError(
+                    f"batch_size ({batch}) must be <= n_steps x n_envs ({steps} x {self.n_envs}), the rollout it is "
+                    "drawn from; fix it: lower batch_size or raise n_steps"
+                )
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (what ``config.yaml`` of a run holds)."""
@@ -160,6 +193,7 @@ def resolve_hyperparams(algo: str, hyperparams: Mapping[str, Any]) -> dict[str, 
             raise ValueError(
                 f"unknown hyperparameter {key!r} for {algo}{_did_you_mean(key, allowed + [f.name for f in dataclasses.fields(TrainConfig)])}"
             )
+        value = check_hyperparameter(algo, key, value)
         out[key] = _schedule(value, key) if key in _SCHEDULED else value
     return out
 
@@ -171,15 +205,23 @@ def load_config(algo: str, env_id: str, path: str | Path | None = None) -> Train
         raise FileNotFoundError(
             f"no hyperparameter file {file}; algorithms with one: {sorted(p.stem for p in HYPERPARAMS_DIR.glob('*.yml'))}"
         )
-    data = yaml.safe_load(file.read_text()) or {}
+    try:
+        data = yaml.safe_load(file.read_text(encoding="utf-8")) or {}
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f", line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise HyperparameterError(f"{file}{where}: not valid YAML ({problem}); fix the file there") from exc
     if not isinstance(data, dict) or env_id not in data:
         known = sorted(data) if isinstance(data, dict) else []
         raise ValueError(f"{file} has no entry for env id {env_id!r}; entries: {known}{_did_you_mean(env_id, known)}")
+    if not isinstance(data[env_id], dict):
+        raise HyperparameterError(
+            f"{file}: the entry {env_id!r} must be a mapping of hyperparameters, got {data[env_id]!r}"
+        )
     entry = dict(data[env_id])
     own = {f.name for f in dataclasses.fields(TrainConfig)} - {"algo", "env_id", "hyperparams"}
     top = {k: entry.pop(k) for k in list(entry) if k in own}
-    if "n_timesteps" in top:
-        top["n_timesteps"] = int(float(top["n_timesteps"]))
     return TrainConfig(algo=algo, env_id=env_id, hyperparams=entry, **top)
 
 

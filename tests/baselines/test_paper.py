@@ -29,8 +29,19 @@ def test_reproduce_writes_every_figure_and_the_check(tmp_path: Path) -> None:
     assert not list(out.glob(".*")), "no temporary files may be left behind"
 
 
-def test_main_refuses_a_file_as_out(tmp_path: Path) -> None:
+def test_main_refuses_a_file_as_out(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     target = tmp_path / "not_a_dir"
     target.write_text("x")
-    with pytest.raises(ValueError, match="out must be a directory"):
+    with pytest.raises(SystemExit) as exit_info:
         main(["--out", str(target)])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and "--out" in err and "is a file, not a folder" in err
+
+
+def test_main_checks_out_before_computing_anything(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A path below a file is refused at once, with a message (it used to fail after every figure)."""
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--out", str(tmp_path / "file" / "figs")])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and "segway-paper: error: --out" in err and "is a file" in err

@@ -51,9 +51,12 @@ def test_smoke_training_save_load_identical_actions(algo: str, tmp_path: Path) -
     assert act_a.shape == (5, 1) and np.all(np.abs(act_a) <= 1.0)
     if algo == "recurrent_ppo":
         assert state_a is not None
-        again, _ = a.predict(obs, state=state_a, episode_start=np.zeros(5, dtype=bool))
-        assert not np.array_equal(again, act_a) or True  # the LSTM state is carried (shape checked below)
         assert np.shape(state_a[0])[1] == 5
+        _, carried = a.predict(obs, state=state_a, episode_start=np.zeros(5, dtype=bool))
+        assert not np.array_equal(carried[0], state_a[0]), "the LSTM state must move on when it is carried"
+        reset, state_reset = a.predict(obs, state=state_a, episode_start=np.ones(5, dtype=bool))
+        np.testing.assert_array_equal(reset, act_a)  # episode_start drops the carried state: as from scratch
+        np.testing.assert_array_equal(state_reset[0], state_a[0])
 
 
 def test_resume_continues_the_step_count(tmp_path: Path) -> None:
