@@ -132,7 +132,8 @@ def run_directory_of(path: Path) -> Path | None:
     such file is refused with the commands that load it correctly. ``None``: nothing beside it.
     """
     folder = path.parent
-    stats = sorted(folder.glob("vecnormalize*.pkl"))
+    # segway-train and checkpoints keep them beside the model; rl-zoo3 in <env id>/ beside <env id>.zip
+    stats = sorted(folder.glob("vecnormalize*.pkl")) + sorted((folder / path.stem).glob("vecnormalize.pkl"))
     if not stats:
         return None
     if path.name == "model.zip" and (folder / "vecnormalize.pkl").is_file() and (folder / "run.json").is_file():

@@ -51,8 +51,14 @@ def test_adapter_matches_dummy_vec_env_exactly(env_id: str) -> None:
     assert falls > 0 and truncations > 0
 
 
-def test_single_env_passes_sb3_check_env() -> None:
-    check_env(gym.make("Segway-v0").unwrapped, warn=True)
+@pytest.mark.parametrize("env_id", ["Segway-v0", "SegwayMeasured-v0"])
+def test_single_env_passes_sb3_check_env_without_warnings(env_id: str) -> None:
+    """SB3's checker reports problems as warnings: each one is a failure here."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make(env_id).unwrapped, warn=True)
 
 
 def test_seeds_options_and_info_keys() -> None:

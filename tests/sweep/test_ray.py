@@ -2,20 +2,26 @@
 
 from __future__ import annotations
 
+import importlib
+import os
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-ray = pytest.importorskip("ray")
-pytest.importorskip("ray.tune")
+if os.environ.get("CI"):  # make test installs Ray (the dev extra): in CI a missing Ray fails, never skips
+    ray = importlib.import_module("ray")
+    importlib.import_module("ray.tune")
+else:
+    ray = pytest.importorskip("ray")
+    pytest.importorskip("ray.tune")
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from sweep_helpers import SweepRun, run_cli, table  # noqa: E402
+from sweep_helpers import SweepRun, run_cli, table
 
-from sweep.grid import evaluate_grid  # noqa: E402
+from sweep.grid import evaluate_grid
 
 pytestmark = pytest.mark.ray
 
