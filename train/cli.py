@@ -154,7 +154,7 @@ def train(
     from stable_baselines3.common.callbacks import CallbackList
 
     torch.set_num_threads(1)
-    out.mkdir(parents=True, exist_ok=True)
+    prepare_output_dir(out, option="out")  # a named error now, not an OSError at the first save
     algo_cls = algorithm_class(cfg.algo)
     checkpoint = latest_checkpoint(out) if resume else None
     if resume and checkpoint is None:
