@@ -6,7 +6,7 @@ rl-zoo3 is a failure, elsewhere a skip.
 
 from __future__ import annotations
 
-import importlib
+import importlib.util
 import os
 import subprocess
 import sys
@@ -16,10 +16,12 @@ from typing import Any
 import pytest
 import yaml
 
-if os.environ.get("CI"):
-    importlib.import_module("rl_zoo3")  # CI installs it: a missing client must fail, not skip
-else:
-    pytest.importorskip("rl_zoo3")
+# Only look rl-zoo3 up, never import it here: importing it patches Gymnasium's TimeLimit for the whole
+# test process (rl_zoo3.gym_patches adds info["TimeLimit.truncated"]), which other tests would see.
+if importlib.util.find_spec("rl_zoo3") is None:
+    if os.environ.get("CI"):  # CI installs it (the dev extra): a missing client must fail, not skip
+        raise ImportError('rl-zoo3 is missing: make install, or pip install "segway-gym[zoo]"')
+    pytest.skip('needs rl-zoo3: pip install "segway-gym[zoo]"', allow_module_level=True)
 
 from train.config import HYPERPARAMS_DIR
 
