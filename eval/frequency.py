@@ -6,9 +6,13 @@ The plant is the env's upright linearisation ``(A, B) = linearize(params.with_ri
 (:func:`segway_env.dynamics.linearize`) driven by the normalised action, ``F = max_force · a``,
 observed as the env does (the full state for ``Segway-v0``, ``C s`` with the paper's Eq. 13
 ``C`` for ``SegwayMeasured-v0``; sensor noise plays no part in a transfer function). The
-controller is the agent's ``as_statespace()`` (observation → action, continuous or discrete; a
-discrete controller gets the plant discretised by zero-order hold at its ``dt``). The two are
-joined with :func:`control.interconnect`; the reference enters as the observation's ``r`` and ``ṙ``.
+controller is the agent's sampled-data controller (:func:`eval.linearise.controller_of`):
+every agent acts once per control period, so every one (LQR, Kalman-LQR, PID, MRAC frozen at its
+initial gains, learned policies linearised at their own equilibrium) is analysed in discrete
+time at ``dt`` against the plant discretised by zero-order hold — a continuous analysis of a
+controller sampled at 100 Hz overstates its phase margin (SAC read 87° continuous, 60° sampled
+on the 2026-12 board). The two are joined with :func:`control.interconnect`; the reference
+enters as the observation's ``r`` and ``ṙ``.
 
 Reference transfer functions
 ----------------------------
@@ -22,7 +26,12 @@ matches ``jω`` within 1 % below 6 rad/s at ``dt = 0.01`` s.
 ``A_m = A − BK``, ``B_m = B K_r``) and ``‖T‖∞`` its Eq. 57 norm. Eq. 57's claim ``‖T‖∞ < 1``
 cannot hold for a loop with zero steady-state error (``|T_x(0)| = 1``) and is not assumed here.
 ``‖T‖∞`` is :func:`control.norm` (``method="scipy"``); the bandwidth is the first frequency at which
-``|T_x|`` falls 3 dB below its DC gain (read off a 600-point log grid and interpolated). An
+``|T_x|`` falls 3 dB below its DC gain (read off a 600-point log grid and interpolated). That
+number says little about tracking when the loop has a direct ``ṙ`` path (``|T_x|`` of the LQR with
+the ``ṙ`` feed-forward peaks above 1 and stays up to tens of rad/s); the **tracking bandwidth** is
+the first frequency at which the tracking error ``|1 − T_x|`` rises to 1/√2, and the **tracking
+limit** the one at which it reaches 1 (above it, following a sinusoid costs more position error than
+ignoring it; the ``sine`` scenario's frequencies lie below it, :mod:`eval.scenarios`). An
 unstable closed loop (an extreme mass) is reported as ``stable: false`` with no norm, bandwidth or
 margins: those numbers would be meaningless.
 
@@ -52,11 +61,13 @@ differently:
 
 Learned agents
 --------------
-An agent without ``as_statespace`` is linearised at the upright (observation 0) by central finite
-differences of ``predict(deterministic=True)``: ``D = ∂a/∂obs`` with a step of 1e-3 in each
-observation, giving a static controller ``a = D · obs``. This is valid for stateless policies only;
-a policy whose ``predict`` returns a recurrent state gets "n/a". The empirical sinusoid response
-of the ``sine`` scenario (:mod:`eval.metrics`) is shown beside the linear curves for every agent.
+An agent without ``as_statespace`` is linearised at its own equilibrium by central finite
+differences of ``predict(deterministic=True)`` (:mod:`eval.linearise`): ``D = ∂a/∂obs`` with a
+step of 1e-3 in each observation, a static discrete controller. The policy's bias (its force at
+observation 0) and the cart offset at which it commands zero force are reported beside the
+margins. This is valid for stateless policies only; a policy whose ``predict`` returns a
+recurrent state gets "n/a". The empirical sinusoid response of the ``sine`` scenario
+(:mod:`eval.metrics`) is shown beside the linear curves for every agent.
 """
 
 from __future__ import annotations
@@ -71,7 +82,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 import segway_env
-from baselines import MEASURED_OBS_NAMES, STATE_OBS_NAMES, linear_plant
+from baselines import linear_plant
+from eval.linearise import OBS_NAMES as _OBS_NAMES
+from eval.linearise import controller_of, linearise_policy
 from eval.registry import ENV_IDS, agent_env_id, agent_name
 from eval.scenarios import MASS_GRID, TRAINING_RANGE
 from segway_env import SegwayParams
@@ -92,58 +105,12 @@ FloatArray = NDArray[np.float64]
 
 #: Frequency grid of the Bode curves and margins, rad/s (up to just below π/dt for dt = 0.01 s).
 FREQUENCIES: FloatArray = np.logspace(-2, math.log10(0.98 * math.pi / segway_env.DT), 600)
-#: Step of the finite-difference linearisation of a policy, in observation units.
-FD_STEP = 1e-3
 #: Action normalisation of the registered envs, N per unit action.
 MAX_FORCE = 500.0
-
-#: The controllers' input names per observation type: the plant's outputs (:func:`baselines.linear_plant`).
-_OBS_NAMES = {"state": list(STATE_OBS_NAMES), "measured": list(MEASURED_OBS_NAMES)}
 
 
 def _is_discrete(sys: control.StateSpace) -> bool:
     return sys.dt is not None and sys.dt is not True and float(sys.dt) > 0
-
-
-def linearise_policy(agent: Any, obs_dim: int) -> control.StateSpace | None:
-    """Static controller ``a = (∂a/∂obs) obs`` of a stateless policy at the upright; ``None`` if stateful.
-
-    Central differences of ``predict(deterministic=True)`` with step :data:`FD_STEP`, all 2·obs_dim
-    perturbed observations in one batch.
-    """
-    h = FD_STEP
-    eye = np.eye(obs_dim) * h
-    batch = np.concatenate([eye, -eye]).astype(np.float32)
-    action, state = agent.predict(batch, state=None, episode_start=np.ones(len(batch), bool), deterministic=True)
-    if state is not None:
-        return None
-    a = np.asarray(action, dtype=np.float64).reshape(len(batch), -1)[:, 0]
-    gain = ((a[:obs_dim] - a[obs_dim:]) / (2 * h)).reshape(1, obs_dim)
-    return control.ss(np.zeros((0, 0)), np.zeros((0, obs_dim)), np.zeros((1, 0)), gain)
-
-
-def controller_of(agent: Any) -> tuple[control.StateSpace | None, str]:
-    """The agent's controller (observation → normalised action) and how it was obtained.
-
-    Returns ``(sys, source)`` with ``source`` ``"as_statespace"``, ``"finite differences"`` or the
-    reason it is ``None``.
-    """
-    observe = ENV_IDS[agent_env_id(agent)]
-    obs_dim = len(_OBS_NAMES[observe])
-    if callable(getattr(agent, "as_statespace", None)):
-        sys = agent.as_statespace()
-        if not isinstance(sys, control.StateSpace):
-            sys = control.ss(sys)
-        if sys.ninputs != obs_dim or sys.noutputs != 1:
-            raise ValueError(
-                f"agent {agent_name(agent)!r}.as_statespace() maps {sys.ninputs} inputs to {sys.noutputs} outputs; "
-                f"expected the {obs_dim} observations {_OBS_NAMES[observe]} to 1 normalised action"
-            )
-        return sys, "as_statespace"
-    sys = linearise_policy(agent, obs_dim)
-    if sys is None:
-        return None, "n/a: stateful policy without as_statespace()"
-    return sys, "finite differences"
 
 
 def _plant(rider_mass: float, params: SegwayParams, dt: float | None) -> control.StateSpace:
@@ -225,6 +192,20 @@ def _bandwidth(omega: FloatArray, mag: FloatArray, dc: float) -> float:
     return float(10 ** (np.log10(omega[i - 1]) + frac * (np.log10(omega[i]) - np.log10(omega[i - 1]))))
 
 
+def _first_rise(omega: FloatArray, mag: FloatArray, level: float) -> float:
+    """First frequency at which ``mag`` (rising from low frequency) reaches ``level``, log-interpolated."""
+    above = np.flatnonzero(mag >= level)
+    if above.size == 0:
+        return math.nan
+    i = int(above[0])
+    if i == 0:
+        return float(omega[0])
+    lo, hi = np.log10(max(mag[i - 1], 1e-300)), np.log10(mag[i])
+    target = math.log10(level)
+    frac = (target - lo) / (hi - lo) if hi != lo else 0.0
+    return float(10 ** (np.log10(omega[i - 1]) + frac * (np.log10(omega[i]) - np.log10(omega[i - 1]))))
+
+
 @dataclass
 class MassPoint:
     """The frequency view of one agent at one rider mass."""
@@ -235,6 +216,8 @@ class MassPoint:
     hinf_x: float | None = None
     hinf_theta: float | None = None
     bandwidth: float | None = None
+    tracking_bandwidth: float | None = None
+    tracking_limit: float | None = None
     gm_lower: float | None = None
     gm_upper: float | None = None
     phase_margin: float | None = None
@@ -258,6 +241,8 @@ class MassPoint:
             "hinf_x",
             "hinf_theta",
             "bandwidth",
+            "tracking_bandwidth",
+            "tracking_limit",
             "gm_lower",
             "gm_upper",
             "phase_margin",
@@ -284,10 +269,18 @@ class FrequencyReport:
     discrete: bool
     points: list[MassPoint]
     omega: FloatArray = field(repr=False, default_factory=lambda: FREQUENCIES.copy())
+    bias_force: float | None = None
+    equilibrium_offset: float | None = None
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready summary: source of the controller, and one entry per mass."""
-        return {"source": self.source, "discrete": self.discrete, "masses": [p.summary() for p in self.points]}
+        """JSON-ready summary: source of the controller, policy bias and equilibrium, one entry per mass."""
+        return {
+            "source": self.source,
+            "discrete": self.discrete,
+            "bias_force_N": self.bias_force,
+            "equilibrium_offset_m": self.equilibrium_offset,
+            "masses": [p.summary() for p in self.points],
+        }
 
 
 def _margins(loop: control.StateSpace, point: MassPoint, omega: FloatArray) -> None:
@@ -328,10 +321,10 @@ def analyse_agent(
     params = params or SegwayParams()
     omega = FREQUENCIES if omega is None else np.asarray(omega, dtype=np.float64)
     observe = ENV_IDS[agent_env_id(agent)]
-    controller, source = controller_of(agent)
+    controller, lin = controller_of(agent)
     name = agent_name(agent)
     if controller is None:
-        return FrequencyReport(name, source, False, [], omega)
+        return FrequencyReport(name, lin.source, False, [], omega)
     discrete = _is_discrete(controller)
     points = []
     for m in masses:
@@ -352,6 +345,9 @@ def analyse_agent(
             point.hinf_theta = hinf_norm(t[1, 0])
             dc = float(np.abs(np.asarray(control.dcgain(t[0, 0]))))
             point.bandwidth = _bandwidth(omega, point.magnitude_x, dc)
+            err = np.abs(1.0 - np.asarray(resp.complex, dtype=np.complex128)[0, 0])
+            point.tracking_bandwidth = _first_rise(omega, err, 1.0 / math.sqrt(2.0))
+            point.tracking_limit = _first_rise(omega, err, 1.0)
             _margins(_loop(controller, observe, m, params), point, omega)
         points.append(point)
-    return FrequencyReport(name, source, discrete, points, omega)
+    return FrequencyReport(name, lin.source, discrete, points, omega, lin.bias_force, lin.equilibrium_offset)

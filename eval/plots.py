@@ -22,7 +22,7 @@ from eval.runner import ScenarioRun
 from eval.scenarios import TRAINING_RANGE
 
 if TYPE_CHECKING:
-    from eval.leaderboard import Board
+    from eval.board import Board
 
 __all__ = ["write_plots"]
 

@@ -8,7 +8,8 @@ evaluator also reads, when present, ``name``, ``env_id`` (``"Segway-v0"`` or
 action, for the frequency analysis).
 
 Registered names: the classical agents of :mod:`baselines` (``lqr``, ``kalman-lqr``, ``mrac``,
-``pid``), then every entry shipped in the zoo (``agents/zoo/<name>/``, loaded with
+``pid``), the sanity probes of :mod:`baselines.sanity` (``balance-only``, ``zero-force``: they
+must score low, see :data:`SANITY_AGENTS`), then every entry shipped in the zoo (``agents/zoo/<name>/``, loaded with
 :func:`agents.zoo.load_zoo_agent`), then the ``segway_gym.agents`` entry-point group (each entry
 point loads a zero-argument factory); :func:`register_agent` adds more at run time.
 
@@ -43,6 +44,7 @@ from baselines.protocol import Agent
 __all__ = [
     "ENV_IDS",
     "REFERENCE_AGENT",
+    "SANITY_AGENTS",
     "Agent",
     "agent_env_id",
     "agent_name",
@@ -64,10 +66,10 @@ ENTRY_POINT_GROUP = "segway_gym.agents"
 AgentFactory = Callable[[], Any]
 
 
-def _baseline(class_name: str) -> AgentFactory:
+def _baseline(class_name: str, module_name: str = "baselines") -> AgentFactory:
     def factory() -> Any:
         try:
-            module = importlib.import_module("baselines")
+            module = importlib.import_module(module_name)
         except ImportError as exc:  # pragma: no cover - the package ships with the distribution
             raise ImportError(
                 f"the classical agents live in the 'baselines' package, which failed to import ({exc}); "
@@ -76,7 +78,7 @@ def _baseline(class_name: str) -> AgentFactory:
         return getattr(module, class_name)()
 
     factory.__name__ = f"make_{class_name}"
-    factory.__doc__ = f"``baselines.{class_name}()`` with its default (nominal) design."
+    factory.__doc__ = f"``{module_name}.{class_name}()`` with its default (nominal) design."
     return factory
 
 
@@ -85,7 +87,11 @@ _REGISTRY: dict[str, AgentFactory] = {
     "kalman-lqr": _baseline("ObserverLQRAgent"),
     "mrac": _baseline("MRACAgent"),
     "pid": _baseline("PIDAgent"),
+    "balance-only": _baseline("BalanceOnlyAgent", "baselines.sanity"),
+    "zero-force": _baseline("ZeroForceAgent", "baselines.sanity"),
 }
+#: Registered sanity probes (:mod:`baselines.sanity`): shown on the board, marked, never contenders.
+SANITY_AGENTS: tuple[str, ...] = ("balance-only", "zero-force")
 _entry_points_loaded = False
 
 

@@ -12,16 +12,15 @@ Actions are requested with ``deterministic=True``.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
 import segway_env
+from eval.envgroups import EnvGroup, SingleEnvs, VectorEnvRows, group_key, make_env
 from eval.metrics import Trajectory, episode_metrics
 from eval.registry import ENV_IDS, agent_env_id, agent_name
 from eval.scenarios import SINE_FIT_START, EpisodeSpec, Scenario
@@ -31,7 +30,7 @@ FloatArray = NDArray[np.float64]
 ObsArray = NDArray[np.float32]
 BoolArray = NDArray[np.bool_]
 
-__all__ = ["EpisodeResult", "ScenarioNotApplicable", "ScenarioRun", "make_env", "run_scenario"]
+__all__ = ["EpisodeResult", "ScenarioNotApplicable", "ScenarioRun", "make_env", "run_batch", "run_scenario"]
 
 
 class ScenarioNotApplicable(ValueError):
@@ -71,18 +70,12 @@ class ScenarioRun:
         """Per-episode ``J``, in the scenario's episode order."""
         return np.asarray([float(e.metrics["J"]) for e in self.episodes], dtype=np.float64)
 
-
-def make_env(env_id: str, scenario: Scenario, episode: EpisodeSpec) -> gym.Env[Any, Any]:
-    """The env of one episode: the registered ``env_id`` with the scenario's configuration."""
-    if env_id not in ENV_IDS:
-        raise ValueError(f"env_id must be one of {list(ENV_IDS)}, got {env_id!r}")
-    steps = round(scenario.duration / segway_env.DT)
-    kwargs = scenario.env_config(ENV_IDS[env_id], episode)  # type: ignore[arg-type]
-    # The rider mass comes from the episode's reset options; no random mass is drawn.
-    # The scenario's physics backend picks the registered twin of the agent's id (SegwayRigid-v0, ...).
-    return gym.make(
-        scenario.env_id_for(env_id), max_episode_steps=steps, disable_env_checker=True, rider_mass_range=None, **kwargs
-    )
+    @property
+    def condition_costs(self) -> dict[str, FloatArray]:
+        """Per-episode ``J`` of each condition, conditions and episodes in the scenario's order."""
+        j = self.costs
+        conds = [e.spec.condition for e in self.episodes]
+        return {c: j[[i for i, x in enumerate(conds) if x == c]] for c in dict.fromkeys(conds)}
 
 
 def _reference_kind(ref: object) -> tuple[tuple[float, float] | None, tuple[float, float] | None]:
@@ -91,97 +84,230 @@ def _reference_kind(ref: object) -> tuple[tuple[float, float] | None, tuple[floa
     return step, sine
 
 
-#: What one control period of one episode records: time s, state, reference m, force N, cost rate 1/s.
-_Record = tuple[float, FloatArray, float, float, float]
-_COST_KEYS = ("position", "velocity", "tilt", "tilt_rate", "effort")
+class _Job:
+    """One (agent, scenario) pair of a batch: its episodes, and their recordings once the batch ends."""
+
+    def __init__(self, agent: int, scenario: Scenario, specs: Sequence[EpisodeSpec]) -> None:
+        self.agent = agent
+        self.scenario = scenario
+        self.specs = tuple(specs)
+        self.planned = round(scenario.duration / segway_env.DT)
+        self.episodes: list[EpisodeResult | None] = [None] * len(self.specs)
 
 
-class _SingleEnvs:
-    """Episodes stepped one :class:`segway_env.SegwayEnv` each (any backend)."""
+class _Group:
+    """One env holding rows of several jobs, with its own recordings ``(periods + 1, rows, ...)``.
 
-    def __init__(self, env_id: str, scenario: Scenario, specs: Sequence[EpisodeSpec]) -> None:
-        self.specs = list(specs)
-        self.envs = [make_env(env_id, scenario, spec) for spec in self.specs]
-
-    def reset(self) -> tuple[ObsArray, list[tuple[float, FloatArray, float]]]:
-        out = [env.reset(seed=s.seed, options=s.reset_options()) for env, s in zip(self.envs, self.specs, strict=True)]
-        return np.stack([o for o, _ in out]), [(i["time"], i["state"], i["reference"]) for _, i in out]
-
-    def step(self, actions: ObsArray, active: BoolArray) -> list[tuple[int, ObsArray, bool, bool, _Record]]:
-        done = []
-        for j in np.flatnonzero(active):
-            o, _, terminated, truncated, info = self.envs[j].step(actions[j])
-            rec = (info["time"], info["state"], info["reference"], info["force"], math.fsum(info["cost"].values()))
-            done.append((int(j), o, bool(terminated), bool(truncated), rec))
-        return done
-
-    def close(self) -> None:
-        for env in self.envs:
-            env.close()
-
-
-class _VectorEnv:
-    """Episodes of one env configuration stepped as rows of the native :class:`segway_env.vector.SegwayVectorEnv`.
-
-    Row ``i`` is reset with its own seed and options (``reset_rows``) and reproduces the single env
-    bit for bit (``tests/segway_env/test_vector.py``; ``tests/eval`` checks the metrics agree).
-    Rows that finished are stepped with a zero action and ignored (the env autoresets them).
+    Rows are in job order, so each agent's rows are one contiguous slice of the group; ``pos`` maps
+    them to the agent's rows (its observation batch).
     """
 
-    def __init__(self, env_id: str, scenario: Scenario, specs: Sequence[EpisodeSpec]) -> None:
-        self.specs = list(specs)
-        steps = round(scenario.duration / segway_env.DT)
-        kwargs = scenario.env_config(ENV_IDS[env_id], self.specs[0])  # type: ignore[arg-type]
-        self.env: Any = gym.make_vec(
-            scenario.env_id_for(env_id),
-            num_envs=len(self.specs),
-            vectorization_mode="vector_entry_point",
-            max_episode_steps=steps,
-            rider_mass_range=None,
-            **kwargs,
-        )
+    def __init__(self, env: EnvGroup, rows: list[tuple[int, int]], jobs: list[_Job], position: dict[Any, int]) -> None:
+        self.env = env
+        self.rows = rows
+        self.planned = jobs[rows[0][0]].planned
+        m, p = len(rows), self.planned
+        self.times, self.refs = np.zeros((p + 1, m)), np.zeros((p + 1, m))
+        self.states = np.zeros((p + 1, m, 4))
+        self.forces, self.costs = np.zeros((p, m)), np.zeros((p, m))
+        self.length = np.full(m, p)
+        self.fell = np.zeros(m, dtype=bool)
+        self.on = np.ones(m, dtype=bool)
+        agent_of = [jobs[jn].agent for jn, _ in rows]
+        self.slices: list[tuple[int, slice, NDArray[np.intp]]] = []
+        for i in dict.fromkeys(agent_of):
+            lo = agent_of.index(i)
+            hi = len(agent_of) - agent_of[::-1].index(i)
+            self.slices.append((i, slice(lo, hi), np.asarray([position[r] for r in rows[lo:hi]])))
 
-    def reset(self) -> tuple[ObsArray, list[tuple[float, FloatArray, float]]]:
-        rows = np.arange(len(self.specs))
-        obs, info = self.env.unwrapped.reset_rows(
-            rows, [s.seed for s in self.specs], [s.reset_options() for s in self.specs]
-        )
-        return obs, [(float(info["time"][j]), info["state"][j].copy(), float(info["reference"][j])) for j in rows]
+    def reset(self, obs: list[ObsArray]) -> None:
+        o, self.times[0], self.states[0], self.refs[0] = self.env.reset()
+        for i, sl, pos in self.slices:
+            obs[i][pos] = o[sl]
 
-    def step(self, actions: ObsArray, active: BoolArray) -> list[tuple[int, ObsArray, bool, bool, _Record]]:
-        act = np.where(active[:, None], actions, np.float32(0.0)).astype(np.float32)
-        obs, _, terminated, truncated, info = self.env.step(act)
-        cost = info["cost"]
-        done = []
-        for j in np.flatnonzero(active):
-            rec = (
-                float(info["time"][j]),
-                info["state"][j].copy(),
-                float(info["reference"][j]),
-                float(info["force"][j]),
-                math.fsum(float(cost[k][j]) for k in _COST_KEYS),
+    def step(self, k: int, acts: list[ObsArray], active: list[BoolArray], obs: list[ObsArray]) -> int:
+        """Step the rows still running at period ``k``; update ``active`` and ``obs``; return the rows stepped."""
+        if k >= self.planned:
+            return 0
+        act = np.zeros((len(self.rows), 1), np.float32)
+        for i, sl, pos in self.slices:
+            self.on[sl] = active[i][pos]
+            act[sl] = acts[i][pos]
+        on = self.on
+        if not on.any():
+            return 0
+        o, term, trunc, self.times[k + 1], self.states[k + 1], self.refs[k + 1], self.forces[k], self.costs[k] = (
+            self.env.step(act, on)
+        )
+        ended = on & (term | trunc | (k + 1 >= self.planned))
+        self.fell |= on & term
+        self.length[ended] = k + 1
+        for i, sl, pos in self.slices:
+            obs[i][pos] = o[sl]
+            active[i][pos[ended[sl]]] = False
+        return int(np.count_nonzero(on))
+
+    def collect(self, jobs: list[_Job]) -> None:
+        """Hand every row's trajectory and metrics to its job."""
+        for g, (jn, e) in enumerate(self.rows):
+            job = jobs[jn]
+            spec, steps = job.specs[e], int(self.length[g])
+            traj = Trajectory(
+                dt=segway_env.DT,
+                planned_steps=self.planned,
+                time=self.times[: steps + 1, g].copy(),
+                state=self.states[: steps + 1, g].copy(),
+                reference=self.refs[: steps + 1, g].copy(),
+                force=self.forces[:steps, g].copy(),
+                cost_rate=self.costs[:steps, g].copy(),
+                fell=bool(self.fell[g]),
             )
-            done.append((int(j), obs[j], bool(terminated[j]), bool(truncated[j]), rec))
-        return done
+            step, sine = _reference_kind(spec.reference)
+            fit_start = min(SINE_FIT_START, job.scenario.duration / 2)
+            metrics = episode_metrics(traj, step=step, sine=sine, sine_fit_start=fit_start)
+            job.episodes[e] = EpisodeResult(spec, traj, metrics)
 
-    def close(self) -> None:
-        self.env.close()
+
+def _actions(agent: Any, obs: ObsArray, state: Any, start: BoolArray, active: BoolArray) -> tuple[ObsArray, Any]:
+    n = obs.shape[0]
+    action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
+    act = np.asarray(action, dtype=np.float32)
+    if act.shape != (n, 1):
+        act = act.reshape(n, -1) if act.size == n else act
+    if act.shape != (n, 1):
+        raise ValueError(
+            f"agent {agent_name(agent)!r} returned actions of shape {np.shape(action)} for {n} observations; "
+            f"predict must return ({n}, 1)"
+        )
+    if not np.all(np.isfinite(act[active])):
+        raise ValueError(f"agent {agent_name(agent)!r} returned non-finite actions {act[active].ravel()}")
+    return act, state
 
 
-def _groups(
-    env_id: str, scenario: Scenario, specs: Sequence[EpisodeSpec], vectorize: bool
-) -> list[tuple[list[int], _SingleEnvs | _VectorEnv]]:
-    """Episodes grouped by env configuration; a group runs on the vector env where the backend has one."""
-    observe = ENV_IDS[env_id]
-    run_id = scenario.env_id_for(env_id)
-    vector = vectorize and gym.spec(run_id).vector_entry_point is not None
-    if not vector:
-        return [(list(range(len(specs))), _SingleEnvs(env_id, scenario, specs))]
-    keyed: dict[str, list[int]] = {}
-    for i, spec in enumerate(specs):
-        key = repr(sorted(scenario.env_config(observe, spec).items()))  # type: ignore[arg-type]
-        keyed.setdefault(key, []).append(i)
-    return [(idx, _VectorEnv(env_id, scenario, [specs[i] for i in idx])) for idx in keyed.values()]
+def _jobs(
+    agents: Sequence[Any],
+    env_ids: list[str],
+    scenarios: Sequence[Scenario],
+    episodes: Sequence[EpisodeSpec] | None,
+    results: list[dict[str, ScenarioRun | str]],
+    raise_errors: bool,
+) -> list[_Job]:
+    jobs = []
+    for i, (agent, env_id) in enumerate(zip(agents, env_ids, strict=True)):
+        observe = ENV_IDS[env_id]
+        for scen in scenarios:
+            if not scen.supports(observe):
+                exc = ScenarioNotApplicable(
+                    f"scenario {scen.name!r} supports observations {scen.observes}, agent {agent_name(agent)!r} "
+                    f"observes {observe!r} ({env_id})"
+                )
+                if raise_errors:
+                    raise exc
+                results[i][scen.name] = f"n/a: {exc}"
+                continue
+            specs = tuple(scen.episodes if episodes is None else episodes)
+            if not specs:
+                raise ValueError("run_scenario needs at least one episode")
+            jobs.append(_Job(i, scen, specs))
+    return jobs
+
+
+def run_batch(
+    agents: Sequence[Any],
+    scenarios: Sequence[Scenario],
+    *,
+    progress: Callable[[int], None] | None = None,
+    vectorize: bool = True,
+    raise_errors: bool = False,
+    episodes: Sequence[EpisodeSpec] | None = None,
+) -> list[dict[str, ScenarioRun | str]]:
+    """Run every agent on every scenario at once; ``result[i][name]`` is agent ``i``'s run or why it is n/a.
+
+    All episodes of all (agent, scenario) pairs step in lockstep, period by period. Episodes that
+    share the id that runs, the env configuration and the episode length are rows of one native
+    vector env, *whatever the agent or scenario* (the env's cost per step hardly grows with its
+    rows); the others run one single env each. Each agent gets one batched ``predict`` per period
+    on all its rows (every scenario it runs, in a fixed order), so stateless and stateful agents
+    alike are batched: its ``state`` is carried between calls and ``episode_start`` is true on
+    period 0 only. A finished row keeps its last observation and its actions are ignored (zero on
+    the vector env).
+
+    A scenario that does not support an agent's observation type is n/a
+    (:class:`ScenarioNotApplicable`'s message). An agent whose ``predict`` raises, or returns actions
+    of the wrong shape or non-finite ones, is stopped and then run scenario by scenario, so only the
+    scenarios it fails on read "n/a: <error>"; ``raise_errors=True`` raises instead. ``episodes`` restricts every scenario to those episodes.
+    """
+    results: list[dict[str, ScenarioRun | str]] = [{} for _ in agents]
+    env_ids = [agent_env_id(a) for a in agents]
+    jobs = _jobs(agents, env_ids, scenarios, episodes, results, raise_errors)
+    keyed: dict[Any, list[tuple[int, int]]] = {}
+    for jn, job in enumerate(jobs):
+        for e, spec in enumerate(job.specs):
+            key = group_key(env_ids[job.agent], job.scenario, spec, vectorize)
+            keyed.setdefault(("single", jn) if key is None else key, []).append((jn, e))
+    agent_rows = [
+        [(jn, e) for jn, job in enumerate(jobs) if job.agent == i for e in range(len(job.specs))]
+        for i in range(len(agents))
+    ]
+    position = {row: p for rows in agent_rows for p, row in enumerate(rows)}
+    groups: list[_Group] = []
+    try:
+        for key, rows in keyed.items():
+            first = jobs[rows[0][0]]
+            specs = [jobs[jn].specs[e] for jn, e in rows]
+            env_id = env_ids[first.agent]
+            env: EnvGroup = (
+                SingleEnvs(env_id, first.scenario, specs)
+                if key[0] == "single"
+                else VectorEnvRows(env_id, first.scenario, specs)
+            )
+            groups.append(_Group(env, rows, jobs, position))
+        obs = [np.zeros((len(r), len(_OBS[ENV_IDS[env_ids[i]]])), np.float32) for i, r in enumerate(agent_rows)]
+        active = [np.ones(len(r), dtype=bool) for r in agent_rows]
+        for group in groups:
+            group.reset(obs)
+        states: list[Any] = [None] * len(agents)
+        failed: dict[int, str] = {}
+        acts = [np.zeros((len(r), 1), np.float32) for r in agent_rows]
+        k = 0
+        while any(a.any() for a in active):
+            for i, agent in enumerate(agents):
+                if not active[i].any():
+                    continue
+                try:
+                    acts[i], states[i] = _actions(agent, obs[i], states[i], np.full(len(obs[i]), k == 0), active[i])
+                except Exception as exc:
+                    if raise_errors:
+                        raise
+                    failed[i] = f"n/a: {type(exc).__name__}: {exc}"
+                    active[i][:] = False
+            stepped = sum(group.step(k, acts, active, obs) for group in groups)
+            k += 1
+            if progress is not None:
+                progress(stepped)
+    finally:
+        for group in groups:
+            group.env.close()
+    for group in groups:
+        group.collect(jobs)
+    for i, msg in failed.items():
+        mine = [job.scenario for job in jobs if job.agent == i]
+        for scen in mine:
+            # Which scenario broke the agent? Run each alone (one scenario only: the message stands).
+            alone = run_batch([agents[i]], [scen], vectorize=vectorize, episodes=episodes) if len(mine) > 1 else None
+            results[i][scen.name] = alone[0][scen.name] if alone is not None else msg
+    for job in jobs:
+        name = job.scenario.name
+        if name not in results[job.agent]:
+            episodes_done = tuple(e for e in job.episodes if e is not None)
+            results[job.agent][name] = ScenarioRun(
+                agent_name(agents[job.agent]), env_ids[job.agent], job.scenario, episodes_done
+            )
+    return results
+
+
+#: Observation components per observation type (their count sizes the observation rows).
+_OBS = {"state": ("x", "x_dot", "theta", "theta_dot", "r", "r_dot"), "measured": ("y_x", "y_theta", "r", "r_dot")}
 
 
 def run_scenario(
@@ -194,19 +320,7 @@ def run_scenario(
 ) -> ScenarioRun:
     """Run ``agent`` on every episode of ``scenario`` (or on ``episodes``), batched; return the scored run.
 
-    Parameters
-    ----------
-    agent : Agent
-        Anything with SB3's ``predict``; its ``env_id`` picks the env (see :func:`eval.registry.agent_env_id`).
-    scenario : Scenario
-        The task.
-    episodes : sequence of EpisodeSpec, optional
-        A subset of the scenario's episodes (default: all of them).
-    progress : callable, optional
-        Called with the number of env steps taken after each control period.
-    vectorize : bool
-        Step episodes that share an env configuration as rows of the native vector env (where the
-        backend registers one); ``False`` uses one single env per episode. Results are identical.
+    :func:`run_batch` for one agent and one scenario, errors raised.
 
     Raises
     ------
@@ -215,84 +329,10 @@ def run_scenario(
     ValueError
         The agent returned actions of the wrong shape or non-finite actions.
     """
-    env_id = agent_env_id(agent)
-    observe = ENV_IDS[env_id]
-    if not scenario.supports(observe):
-        raise ScenarioNotApplicable(
-            f"scenario {scenario.name!r} supports observations {scenario.observes}, agent {agent_name(agent)!r} "
-            f"observes {observe!r} ({env_id})"
-        )
-    specs = tuple(scenario.episodes if episodes is None else episodes)
-    n = len(specs)
-    if n == 0:
-        raise ValueError("run_scenario needs at least one episode")
-    planned = round(scenario.duration / segway_env.DT)
-    groups = _groups(env_id, scenario, specs, vectorize)
-    try:
-        obs: ObsArray | None = None
-        rec: list[dict[str, list[Any]]] = [{} for _ in range(n)]
-        for idx, group in groups:
-            o, firsts = group.reset()
-            if obs is None:
-                obs = np.zeros((n, o.shape[1]), dtype=np.float32)
-            obs[idx] = o
-            for i, (t0, s0, r0) in zip(idx, firsts, strict=True):
-                rec[i] = {"t": [t0], "s": [s0], "r": [r0], "f": [], "c": []}
-        if obs is None:  # pragma: no cover - n >= 1 gives at least one group
-            raise RuntimeError("no episode was reset")
-        fell = [False] * n
-        active = np.ones(n, dtype=bool)
-        episode_start = np.ones(n, dtype=bool)
-        state: Any = None
-        while np.any(active):
-            action, state = agent.predict(obs, state=state, episode_start=episode_start, deterministic=True)
-            act = np.asarray(action, dtype=np.float32)
-            if act.shape != (n, 1):
-                act = act.reshape(n, -1) if act.size == n else act
-            if act.shape != (n, 1):
-                raise ValueError(
-                    f"agent {agent_name(agent)!r} returned actions of shape {np.shape(action)} for {n} observations; "
-                    f"predict must return ({n}, 1)"
-                )
-            if not np.all(np.isfinite(act[active])):
-                raise ValueError(f"agent {agent_name(agent)!r} returned non-finite actions {act[active].ravel()}")
-            episode_start = np.zeros(n, dtype=bool)
-            stepped = 0
-            for idx, group in groups:
-                ix = np.asarray(idx)
-                for j, o, terminated, truncated, (t_k, s_k, r_k, f_k, c_k) in group.step(act[ix], active[ix]):
-                    i = idx[j]
-                    obs[i] = o
-                    rr = rec[i]
-                    rr["t"].append(t_k)
-                    rr["s"].append(s_k)
-                    rr["r"].append(r_k)
-                    rr["f"].append(f_k)
-                    rr["c"].append(c_k)
-                    stepped += 1
-                    if terminated or truncated:
-                        active[i] = False
-                        fell[i] = terminated
-            if progress is not None:
-                progress(stepped)
-    finally:
-        for _, group in groups:
-            group.close()
-
-    results = []
-    fit_start = min(SINE_FIT_START, scenario.duration / 2)
-    for spec, r, f in zip(specs, rec, fell, strict=True):
-        traj = Trajectory(
-            dt=segway_env.DT,
-            planned_steps=planned,
-            time=np.asarray(r["t"], dtype=np.float64),
-            state=np.asarray(r["s"], dtype=np.float64),
-            reference=np.asarray(r["r"], dtype=np.float64),
-            force=np.asarray(r["f"], dtype=np.float64),
-            cost_rate=np.asarray(r["c"], dtype=np.float64),
-            fell=f,
-        )
-        step, sine = _reference_kind(spec.reference)
-        metrics = episode_metrics(traj, step=step, sine=sine, sine_fit_start=fit_start)
-        results.append(EpisodeResult(spec, traj, metrics))
-    return ScenarioRun(agent_name(agent), env_id, scenario, tuple(results))
+    (runs,) = run_batch(
+        [agent], [scenario], progress=progress, vectorize=vectorize, raise_errors=True, episodes=episodes
+    )
+    run = runs[scenario.name]
+    if not isinstance(run, ScenarioRun):  # pragma: no cover - raise_errors=True raises instead
+        raise RuntimeError(run)
+    return run

@@ -1,73 +1,89 @@
-"""The benchmark scenarios: named, versioned data (DESIGN.md §6).
+"""The benchmark scenarios: named, versioned data (DESIGN.md §6), designed from the plant.
 
-A :class:`Scenario` is nothing but data: the reference signal, the rider masses, the
-disturbances (constructor arguments of :class:`segway_env.SegwayEnv`), the episode length and one
-seed per episode. Every episode is reset with ``env.reset(seed=spec.seed, options=...)``, so the
-random initial state, the sensor noise and random pushes of an episode are fixed by its seed and
-every agent meets exactly the same episodes.
+Every episode is reset with ``env.reset(seed=spec.seed, options=...)``, so the random initial
+state, the sensor noise and random pushes of an episode are fixed by its seed and every agent meets
+exactly the same episodes. The data types are in :mod:`eval.scenario`.
 
-Scenarios (version 1 each)
---------------------------
+Why these references (numbers from ``eval.frequency`` at the nominal 100 kg rider)
+-----------------------------------------------------------------------------------
+The upright plant's cart-position transfer ``x/F`` has a right-half-plane zero at ±2.39 rad/s
+(:func:`segway_env.dynamics.linearize`): to move the cart forward the base must first back off to
+tip the rider, so no causal controller tracks much faster than that, whatever its gains. The
+controllers the board is normalised to are slower still: the discrete LQR of the env's own cost
+weights has its dominant closed-loop poles at −1.18 ± 0.77j rad/s, and with the paper's Eq. 59
+reference law ``u = −K s + K_r r`` (the MRAC reference model's law) the tracking error
+``|1 − T_x(jω)|`` is 0.36 at 0.25 rad/s, 0.50 at 0.35 rad/s, 0.71 at 0.5 rad/s and reaches **1 at
+0.74 rad/s**: above that, following a sinusoid costs more position error than ignoring it. The
+old ``sine`` frequencies 2 and 4 rad/s lay beyond the RHP zero, where not tracking is optimal,
+and the old 6 s square wave's 3 s pulses cost a tracker about as much as ignoring them.
+So every moving reference below is one that pays to follow:
+
+- sinusoids at 0.25, 0.35 and 0.5 rad/s, inside the band where ``|1 − T_x| ≤ 0.71`` for the
+  Eq. 59 law (and ``≤ 0.25`` for the LQR with the ``ṙ`` feed-forward), each frequency a condition;
+- pulses 10 s long (the LQR's 2 % settling time is 2.9 s), 0.5 m and 1 m (a rider stepping
+  forward half a metre or a metre), each amplitude a condition;
+- 1 m steps, held 10 s.
+
+Scenarios (version 2 each; version 1 pooled conditions and used the references above)
+-------------------------------------------------------------------------------------
 
 ==============  ==========================================================================
-``step``        1 m cart-position step at the nominal 100 kg rider (paper Figs. 7–8).
-``sine``        0.25 m sinusoids at 0.5, 1, 2, 4 rad/s, 20 s (paper Fig. 15); amplitude ratio
-                and phase lag per frequency are fitted over ``t ≥ 8 s``.
-``square``      1 m pulses, period 6 s, duty 0.5 (the paper's "pulses", Fig. 15).
-``mass-sweep``  the 1 m step and a 0.25 m, 1 rad/s sine over rider masses 40–160 kg in steps
-                of 20 kg (paper Figs. 17–20); masses outside the env's training range
-                60–140 kg are marked.
+``step``        1 m cart-position step at the nominal 100 kg rider (paper Figs. 7–8), 32 seeds.
+``sine``        0.5 m sinusoids at 0.25, 0.35, 0.5 rad/s (paper Fig. 15, slower), 20 s, 11 seeds
+                per frequency; amplitude ratio and phase lag are fitted over ``t ≥ 8 s``.
+``square``      0.5 m and 1 m pulses, period 20 s, duty 0.5, 20 s (the paper's "pulses",
+                Fig. 15), 16 seeds per amplitude.
+``mass-sweep``  the 1 m step and a 0.5 m, 0.35 rad/s sine over rider masses 40–160 kg in steps
+                of 20 kg (paper Figs. 17–20), 3 seeds per (reference, mass); masses outside the
+                env's training range 60–140 kg are marked.
 ``push``        hold ``r = 0`` under random pushes on the rider (Poisson, 0.5 /s, 200–400 N,
-                0.15 s each).
+                0.15 s each), 32 seeds.
 ``noise``       1 m step with sensor noise: ``SegwayMeasured-v0`` gets σ = (10 mm, 4 mrad) on
                 ``(x, θ)``, twice its default; ``Segway-v0`` gets the same on ``(x, θ)`` and
-                (0.02 m/s, 0.02 rad/s) on the rates (encoder / rate-gyro grade).
-``delay``       1 m step with an actuation delay of 4 control periods (40 ms).
-``saturation``  1 m step with the actuator saturated at 175 N (an LQR asks for ~470 N).
-``tilt``        hold ``r = 0`` from a large initial tilt θ₀ ∈ {±0.2, ±0.3, ±0.35} rad (nonlinear).
-``mass-step``   0.5 m, 1 rad/s sine; at t = 5 s the rider mass changes by +40 kg (cargo on) or
-                −40 kg (cargo off) from 100 kg.
+                (0.02 m/s, 0.02 rad/s) on the rates (encoder / rate-gyro grade), 32 seeds.
+``delay``       1 m step with an actuation delay of 4 control periods (40 ms), 32 seeds.
+``saturation``  1 m step with the actuator saturated at 175 N (an LQR asks for ~470 N), 32 seeds.
+``tilt``        hold ``r = 0`` from a large initial tilt θ₀ ∈ {±0.2, ±0.3, ±0.35} rad
+                (nonlinear), 6 seeds per tilt.
+``mass-step``   0.5 m, 0.35 rad/s sine; at t = 5 s the rider mass changes by +40 kg (cargo on)
+                or −40 kg (cargo off) from 100 kg, 16 seeds each.
 ``rigid-body``  the episodes of ``step`` (same seeds) on pymunk bodies and joints
                 (``SegwayRigid-v0``): the sim-to-sim column, ``docs/rigid_body.md``.
 ``rough-terrain`` 1 m step on a wheel rolling over 4 cm humps and 1 cm roughness
-                (``SegwayWheeled-v0``, ``terrain="rough"``).
+                (``SegwayWheeled-v0``, ``terrain="rough"``), 32 seeds.
 ==============  ==========================================================================
+
+``rigid-body`` and ``rough-terrain`` are not in :data:`DEFAULT_SCENARIOS`: pymunk steps one env
+per episode (about 0.4 ms a period), so their 32 seeds cost about 13 s per agent each, more than
+the whole default board's budget allows for eleven agents; name them (or ``all``) to run them.
 
 Seeds are ``SEED_BASE[name] + i`` for the ``i``-th episode of *every* condition: common random
 numbers, so the conditions of a scenario (rider masses, frequencies, tilts) start from the same
-seeded initial states and a mass-sweep curve shows the mass, not the luck of the draw. No two
-scenarios share a seed except ``rigid-body``, which replays ``step`` on purpose. Changing any
-number of a scenario is a new ``version``.
+seeded initial states and a mass-sweep curve shows the mass, not the luck of the draw; the
+bootstrap of :mod:`eval.scoring` resamples these seed positions. No two scenarios share a seed
+except ``rigid-body``, which replays ``step`` on purpose. Changing any number of a scenario is a
+new ``version``, and results of different versions are never mixed.
 """
 
 from __future__ import annotations
 
 import difflib
-import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import Any
 
-from segway_env import (
-    RIGID_IDS,
-    WHEELED_IDS,
-    MassStep,
-    RandomPushes,
-    Reference,
-    SegwayParams,
-    SineReference,
-    SquareReference,
-    StepReference,
-)
-from segway_env.params import MassRange
+from eval.scenario import BACKENDS, NOMINAL_MASS, TRAINING_RANGE, EpisodeSpec, Observe, Scenario
+from segway_env import MassStep, RandomPushes, SineReference, SquareReference, StepReference
 
 __all__ = [
     "BACKENDS",
+    "DEFAULT_SCENARIOS",
     "MASS_GRID",
     "NOMINAL_MASS",
     "SCENARIOS",
     "SCENARIO_NAMES",
     "SEED_BASE",
+    "SINE_FIT_START",
     "TRAINING_RANGE",
     "EpisodeSpec",
     "Observe",
@@ -76,24 +92,16 @@ __all__ = [
     "scenario_with_episodes",
 ]
 
-Observe = Literal["state", "measured"]
-Backend = Literal["lagrangian", "rigid", "wheeled"]
-#: The physics a scenario runs on, and each backend's map from an agent's env id to the id it runs.
-BACKENDS: dict[str, Mapping[str, str]] = {
-    "lagrangian": {"Segway-v0": "Segway-v0", "SegwayMeasured-v0": "SegwayMeasured-v0"},
-    "rigid": RIGID_IDS,
-    "wheeled": WHEELED_IDS,
-}
-
-#: Rider mass the classical agents are designed for, kg (paper Table 1).
-NOMINAL_MASS = SegwayParams().m
-#: The rider-mass range ``Segway-v0`` trains on (the env's default ``rider_mass_range``), kg.
-TRAINING_RANGE = MassRange(60.0, 140.0)
 #: The evaluator's rider-mass grid, kg: wider than the training range on purpose (DESIGN.md §4).
 MASS_GRID: tuple[float, ...] = (40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0)
-#: Sine frequencies of the ``sine`` scenario, rad/s, and its amplitude, m.
-SINE_OMEGAS: tuple[float, ...] = (0.5, 1.0, 2.0, 4.0)
-SINE_AMPLITUDE = 0.25
+#: Sine frequencies of the ``sine`` scenario, rad/s (each a condition), and its amplitude, m.
+SINE_OMEGAS: tuple[float, ...] = (0.25, 0.35, 0.5)
+SINE_AMPLITUDE = 0.5
+#: Frequency of the sines of ``mass-sweep`` and ``mass-step``, rad/s (``|1 − T_x| = 0.5`` for Eq. 59).
+SLOW_SINE_OMEGA = 0.35
+#: Pulse amplitudes of ``square`` (each a condition), m, and its period, s.
+SQUARE_AMPLITUDES: tuple[float, ...] = (0.5, 1.0)
+SQUARE_PERIOD = 20.0
 #: Start of the window over which a sinusoid's steady response is fitted, s.
 SINE_FIT_START = 8.0
 
@@ -112,158 +120,6 @@ SEED_BASE: dict[str, int] = {
     "rigid-body": 10_000,  # = step's: the same episodes on the other physics
     "rough-terrain": 110_000,
 }
-
-
-@dataclass(frozen=True)
-class EpisodeSpec:
-    """One episode of a scenario.
-
-    Attributes
-    ----------
-    seed : int
-        Passed to ``env.reset(seed=...)``: fixes the initial state, noise and random pushes.
-    rider_mass : float
-        Rider mass at the start of the episode, kg.
-    reference : Reference
-        Cart-position reference ``r(t)`` (m).
-    condition : str
-        The condition the episode belongs to (``"m=40 kg"``, ``"ω=2 rad/s"``); episodes of one
-        condition differ only by their seed.
-    initial_state : tuple of 4 floats or None
-        ``[x, ẋ, θ, θ̇]`` in SI units; ``None`` lets the env draw it from the seed (±0.05).
-    env_kwargs : Mapping
-        Constructor arguments of :class:`segway_env.SegwayEnv` for this episode only (they
-        override the scenario's).
-    """
-
-    seed: int
-    rider_mass: float
-    reference: Reference
-    condition: str
-    initial_state: tuple[float, float, float, float] | None = None
-    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
-            raise ValueError(f"EpisodeSpec.seed must be an integer >= 0, got {self.seed!r}")
-        if not (math.isfinite(self.rider_mass) and self.rider_mass > 0):
-            raise ValueError(f"EpisodeSpec.rider_mass must be a finite mass > 0 kg, got {self.rider_mass!r}")
-
-    @property
-    def in_training_range(self) -> bool:
-        """Whether the rider mass lies in :data:`TRAINING_RANGE`."""
-        return TRAINING_RANGE.contains(self.rider_mass)
-
-    def reset_options(self) -> dict[str, Any]:
-        """The ``options`` of ``env.reset`` for this episode."""
-        options: dict[str, Any] = {"rider_mass": self.rider_mass, "reference": self.reference}
-        if self.initial_state is not None:
-            options["initial_state"] = list(self.initial_state)
-        return options
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A named, versioned benchmark task (data only).
-
-    Attributes
-    ----------
-    name, version : str, int
-        Identity; results are comparable only within one ``(name, version)``.
-    description : str
-        One line for the leaderboard.
-    episodes : tuple of EpisodeSpec
-        The episodes, in a fixed order.
-    duration : float
-        Episode length, s (``duration / dt`` control periods; a fall ends it earlier).
-    env_kwargs : Mapping
-        Constructor arguments shared by every episode (disturbances).
-    observe_kwargs : Mapping
-        Extra constructor arguments per observation type (``"state"`` / ``"measured"``), e.g.
-        the sensor noise, so each agent runs on the env its observation needs.
-    paper : str
-        Where the paper shows the corresponding experiment.
-    """
-
-    name: str
-    version: int
-    description: str
-    episodes: tuple[EpisodeSpec, ...]
-    duration: float = 10.0
-    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
-    observe_kwargs: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
-    paper: str = ""
-    observes: tuple[Observe, ...] = ("state", "measured")
-    backend: Backend = "lagrangian"
-
-    def __post_init__(self) -> None:
-        if not self.episodes:
-            raise ValueError(f"Scenario {self.name!r} needs at least one episode")
-        if not (math.isfinite(self.duration) and self.duration > 0):
-            raise ValueError(f"Scenario.duration must be > 0 s, got {self.duration!r}")
-        seeds = [(e.condition, e.seed) for e in self.episodes]
-        if len(set(seeds)) != len(seeds):
-            raise ValueError(f"Scenario {self.name!r} repeats a (condition, seed) pair; give each episode its own seed")
-        if not self.observes or set(self.observes) - {"state", "measured"}:
-            raise ValueError(
-                f"Scenario.observes must be a non-empty tuple of 'state' / 'measured', got {self.observes!r}"
-            )
-        unknown = set(self.observe_kwargs) - {"state", "measured"}
-        if unknown:
-            raise ValueError(f"Scenario.observe_kwargs keys must be 'state' or 'measured', got {sorted(unknown)}")
-        if self.backend not in BACKENDS:
-            raise ValueError(f"Scenario.backend must be one of {list(BACKENDS)}, got {self.backend!r}")
-
-    def env_id_for(self, env_id: str) -> str:
-        """The registered id that runs an agent declared for ``env_id`` on this scenario's physics.
-
-        >>> get_scenario("rigid-body").env_id_for("SegwayMeasured-v0")
-        'SegwayRigidMeasured-v0'
-        """
-        ids = BACKENDS[self.backend]
-        if env_id not in ids:
-            raise ValueError(f"env_id must be one of {list(ids)} for backend {self.backend!r}, got {env_id!r}")
-        return ids[env_id]
-
-    def supports(self, observe: str) -> bool:
-        """Whether an agent observing ``observe`` (``"state"`` or ``"measured"``) can run this scenario."""
-        return observe in self.observes
-
-    @property
-    def conditions(self) -> tuple[str, ...]:
-        """The distinct conditions, in episode order."""
-        return tuple(dict.fromkeys(e.condition for e in self.episodes))
-
-    def env_config(self, observe: Observe, episode: EpisodeSpec) -> dict[str, Any]:
-        """Constructor arguments of the env that runs ``episode`` for an agent observing ``observe``."""
-        return {**self.env_kwargs, **self.observe_kwargs.get(observe, {}), **episode.env_kwargs}
-
-    def manifest(self) -> dict[str, Any]:
-        """A JSON-ready description of the scenario (for the leaderboard's manifest)."""
-        return {
-            "name": self.name,
-            "version": self.version,
-            "description": self.description,
-            "duration_s": self.duration,
-            "paper": self.paper,
-            "observes": list(self.observes),
-            "backend": self.backend,
-            "env_ids": dict(BACKENDS[self.backend]),
-            "env_kwargs": {k: repr(v) for k, v in self.env_kwargs.items()},
-            "observe_kwargs": {o: {k: repr(v) for k, v in kw.items()} for o, kw in self.observe_kwargs.items()},
-            "episodes": [
-                {
-                    "seed": e.seed,
-                    "condition": e.condition,
-                    "rider_mass_kg": e.rider_mass,
-                    "in_training_range": e.in_training_range,
-                    "reference": repr(e.reference),
-                    "initial_state": None if e.initial_state is None else list(e.initial_state),
-                    "env_kwargs": {k: repr(v) for k, v in e.env_kwargs.items()},
-                }
-                for e in self.episodes
-            ],
-        }
 
 
 def _fmt(v: float) -> str:
@@ -290,61 +146,72 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
     step = StepReference(1.0)
     hold = StepReference(0.0)
     nominal = {"rider_mass": NOMINAL_MASS}
-    sine_1 = SineReference(SINE_AMPLITUDE, 1.0)
+    slow_sine = SineReference(SINE_AMPLITUDE, SLOW_SINE_OMEGA)
     scen = [
         Scenario(
             "step",
-            1,
+            2,
             "1 m cart-position step, nominal 100 kg rider",
-            _repeat("step", k(8), [("m=100 kg", {**nominal, "reference": step})]),
+            _repeat("step", k(32), [("m=100 kg", {**nominal, "reference": step})]),
             paper="Figs. 7-8",
         ),
         Scenario(
             "sine",
-            1,
-            f"{SINE_AMPLITUDE:g} m sinusoids at {', '.join(map(_fmt, SINE_OMEGAS))} rad/s, 20 s",
+            2,
+            f"{SINE_AMPLITUDE:g} m sinusoids at {', '.join(map(_fmt, SINE_OMEGAS))} rad/s (each a condition), 20 s; "
+            "inside the band where Eq. 59 tracking beats ignoring r (|1 − T| < 1 below 0.74 rad/s)",
             _repeat(
                 "sine",
-                k(2),
+                k(11),
                 [
                     (f"ω={_fmt(w)} rad/s", {**nominal, "reference": SineReference(SINE_AMPLITUDE, w)})
                     for w in SINE_OMEGAS
                 ],
             ),
             duration=20.0,
-            paper="Fig. 15",
+            paper="Fig. 15 (slower)",
         ),
         Scenario(
             "square",
-            1,
-            "1 m pulses, period 6 s, duty 0.5",
-            _repeat("square", k(8), [("m=100 kg", {**nominal, "reference": SquareReference(1.0, 6.0, 0.5)})]),
+            2,
+            f"{' and '.join(map(_fmt, SQUARE_AMPLITUDES))} m pulses (each a condition), period {SQUARE_PERIOD:g} s, "
+            "duty 0.5, 20 s: 10 s pulses, 3x the LQR's settling time",
+            _repeat(
+                "square",
+                k(16),
+                [
+                    (f"A={_fmt(a)} m", {**nominal, "reference": SquareReference(a, SQUARE_PERIOD, 0.5)})
+                    for a in SQUARE_AMPLITUDES
+                ],
+            ),
+            duration=20.0,
             paper="Fig. 15 (pulses)",
         ),
         Scenario(
             "mass-sweep",
-            1,
-            "1 m step and 0.25 m 1 rad/s sine over rider masses 40-160 kg",
+            2,
+            f"1 m step and {SINE_AMPLITUDE:g} m {SLOW_SINE_OMEGA:g} rad/s sine over rider masses 40-160 kg "
+            "(each (reference, mass) a condition)",
             _repeat(
                 "mass-sweep",
-                k(1),
+                k(3),
                 [(f"step m={_fmt(m)} kg", {"rider_mass": m, "reference": step}) for m in MASS_GRID]
-                + [(f"sine m={_fmt(m)} kg", {"rider_mass": m, "reference": sine_1}) for m in MASS_GRID],
+                + [(f"sine m={_fmt(m)} kg", {"rider_mass": m, "reference": slow_sine}) for m in MASS_GRID],
             ),
             paper="Figs. 17-20",
         ),
         Scenario(
             "push",
-            1,
+            2,
             "hold r = 0 under random pushes on the rider (0.5/s, 200-400 N, 0.15 s)",
-            _repeat("push", k(8), [("m=100 kg", {**nominal, "reference": hold})]),
+            _repeat("push", k(32), [("m=100 kg", {**nominal, "reference": hold})]),
             env_kwargs={"pushes": RandomPushes(rate=0.5, force_range=(200.0, 400.0), duration=0.15)},
         ),
         Scenario(
             "noise",
-            1,
+            2,
             "1 m step with sensor noise (10 mm, 4 mrad on x, θ; 0.02 on the rates of Segway-v0)",
-            _repeat("noise", k(8), [("m=100 kg", {**nominal, "reference": step})]),
+            _repeat("noise", k(32), [("m=100 kg", {**nominal, "reference": step})]),
             observe_kwargs={
                 "measured": {"sensor_noise_std": (0.01, 0.004)},
                 "state": {"sensor_noise_std": (0.01, 0.02, 0.004, 0.02)},
@@ -352,25 +219,25 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
         ),
         Scenario(
             "delay",
-            1,
+            2,
             "1 m step with a 4-period (40 ms) actuation delay",
-            _repeat("delay", k(8), [("m=100 kg", {**nominal, "reference": step})]),
+            _repeat("delay", k(32), [("m=100 kg", {**nominal, "reference": step})]),
             env_kwargs={"actuation_delay": 4},
         ),
         Scenario(
             "saturation",
-            1,
+            2,
             "1 m step with the actuator saturated at 175 N",
-            _repeat("saturation", k(8), [("m=100 kg", {**nominal, "reference": step})]),
+            _repeat("saturation", k(32), [("m=100 kg", {**nominal, "reference": step})]),
             env_kwargs={"force_limit": 175.0},
         ),
         Scenario(
             "tilt",
-            1,
-            "hold r = 0 from an initial tilt of ±0.2, ±0.3, ±0.35 rad",
+            2,
+            "hold r = 0 from an initial tilt of ±0.2, ±0.3, ±0.35 rad (each a condition)",
             _repeat(
                 "tilt",
-                k(1),
+                k(6),
                 [
                     (f"θ0={_fmt(th)} rad", {**nominal, "reference": hold, "initial_state": (0.0, 0.0, th, 0.0)})
                     for th in (-0.35, -0.3, -0.2, 0.2, 0.3, 0.35)
@@ -379,19 +246,16 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
         ),
         Scenario(
             "mass-step",
-            1,
-            "0.5 m 1 rad/s sine; at 5 s the rider mass goes 100 → 140 kg (cargo on) or → 60 kg (off)",
+            2,
+            f"{SINE_AMPLITUDE:g} m {SLOW_SINE_OMEGA:g} rad/s sine; at 5 s the rider mass goes 100 → 140 kg "
+            "(cargo on) or → 60 kg (off), each a condition",
             _repeat(
                 "mass-step",
-                k(4),
+                k(16),
                 [
                     (
                         f"{label} {d:+g} kg",
-                        {
-                            **nominal,
-                            "reference": SineReference(0.5, 1.0),
-                            "env_kwargs": {"mass_step": MassStep(5.0, d)},
-                        },
+                        {**nominal, "reference": slow_sine, "env_kwargs": {"mass_step": MassStep(5.0, d)}},
                     )
                     for label, d in (("cargo on", 40.0), ("cargo off", -40.0))
                 ],
@@ -404,15 +268,15 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
             step_scenario,
             name="rigid-body",
             description="the step episodes (same seeds) on pymunk rigid-body physics (SegwayRigid-v0)",
-            episodes=_repeat("rigid-body", k(8), [("m=100 kg", {**nominal, "reference": step})]),
+            episodes=_repeat("rigid-body", k(32), [("m=100 kg", {**nominal, "reference": step})]),
             backend="rigid",
             paper="Figs. 7-8, on another simulator",
         ),
         Scenario(
             "rough-terrain",
-            1,
+            2,
             "1 m step on a wheel over 4 cm humps and 1 cm roughness (SegwayWheeled-v0, terrain='rough')",
-            _repeat("rough-terrain", k(8), [("m=100 kg", {**nominal, "reference": step})]),
+            _repeat("rough-terrain", k(32), [("m=100 kg", {**nominal, "reference": step})]),
             env_kwargs={"terrain": "rough"},
             backend="wheeled",
             paper="§7 future work (rough terrain)",
@@ -424,13 +288,15 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
 #: The registered scenarios, by name.
 SCENARIOS: dict[str, Scenario] = _build()
 SCENARIO_NAMES: tuple[str, ...] = tuple(SCENARIOS)
+#: The scenarios of the default board: every one on the Lagrangian model (the pymunk ones are opt-in).
+DEFAULT_SCENARIOS: tuple[str, ...] = tuple(n for n, s in SCENARIOS.items() if s.backend == "lagrangian")
 
 
 def get_scenario(name: str) -> Scenario:
     """The scenario called ``name``; an unknown name raises ``ValueError`` with "Did you mean …?".
 
     >>> get_scenario("step").version
-    1
+    2
     >>> get_scenario("mass_sweep")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...

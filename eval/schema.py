@@ -1,11 +1,12 @@
 """The documented layout of ``leaderboard.json`` (JSON Schema, draft 2020-12).
 
-``{"manifest": {...}, "rows": [{"agent", "env_id", "score", "score_ci", "scenarios_scored",
-"scenarios": {name: {...}}, "frequency": {...}}]}``. A scenario entry is either
+``{"manifest": {...}, "rows": [{"agent", "env_id", "sanity", "score", "score_ci", "scenarios_scored",
+"scenarios": {name: {...}}, "frequency": {...}}], "resolved": {key: [{"better", "worse", "ratio",
+"ratio_ci", "resolved"}]}}``. A scenario entry is either
 ``{"status": "n/a", "reason": str, "score": null, "score_ci": null}`` or ``{"status": "ok",
 "version", "score", "score_ci", "episodes", "fall_rate", "J": {mean, std, worst, cvar, ci_low,
 ci_high, n} and the same aggregate for every other metric of :data:`eval.metrics.METRIC_NAMES`,
-"conditions": {condition: {...}}, "episodes_detail": [per-episode rows with their seed]}``.
+"conditions": {condition: {"score" (the condition's cost ratio), ...}}, "episodes_detail": [per-episode rows with their seed]}``.
 Numbers that do not exist (a metric undefined for a scenario, an unstable loop's norm) are ``null``.
 """
 
@@ -55,7 +56,10 @@ _OK_SCENARIO: dict[str, Any] = {
             }
             for m in _OTHER_METRICS
         },
-        "conditions": {"type": "object", "additionalProperties": {"type": "object", "required": ["rider_mass", "J"]}},
+        "conditions": {
+            "type": "object",
+            "additionalProperties": {"type": "object", "required": ["rider_mass", "J", "score"]},
+        },
         "episodes_detail": {
             "type": "array",
             "minItems": 1,
@@ -82,7 +86,7 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "title": "segway-gym leaderboard",
     "type": "object",
-    "required": ["manifest", "rows"],
+    "required": ["manifest", "rows", "resolved"],
     "additionalProperties": False,
     "properties": {
         "manifest": {
@@ -121,9 +125,19 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
             "type": "array",
             "items": {
                 "type": "object",
-                "required": ["agent", "env_id", "score", "score_ci", "scenarios_scored", "scenarios", "frequency"],
+                "required": [
+                    "agent",
+                    "env_id",
+                    "sanity",
+                    "score",
+                    "score_ci",
+                    "scenarios_scored",
+                    "scenarios",
+                    "frequency",
+                ],
                 "properties": {
                     "agent": {"type": "string"},
+                    "sanity": {"type": "boolean"},
                     "env_id": {"enum": ["Segway-v0", "SegwayMeasured-v0"]},
                     "score": {"type": ["number", "null"], "exclusiveMinimum": 0},
                     "score_ci": _CI,
@@ -142,6 +156,18 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
                             }
                         },
                     },
+                },
+            },
+        },
+        "resolved": {
+            "type": "object",
+            "description": "per key ('overall' or a scenario): paired comparisons of agents adjacent in score order",
+            "additionalProperties": {
+                "type": "array",
+                "items": {
+                    "type": "object",
+                    "required": ["better", "worse", "ratio", "ratio_ci", "resolved"],
+                    "properties": {"ratio_ci": _CI, "resolved": {"type": "boolean"}},
                 },
             },
         },
