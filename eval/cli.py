@@ -14,7 +14,7 @@ from typing import Any
 
 from eval.leaderboard import run_leaderboard, write_board
 from eval.registry import agent_names
-from eval.scenarios import SCENARIO_NAMES, get_scenario
+from eval.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, get_scenario
 
 __all__ = ["eval_main", "leaderboard_main"]
 
@@ -56,7 +56,12 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--agent", action="append", default=[], metavar="AGENT", help="one more agent (repeatable)")
     parser.add_argument(
-        "--scenarios", nargs="+", default=list(SCENARIO_NAMES), metavar="NAME", help="scenarios (default: all)"
+        "--scenarios",
+        nargs="+",
+        default=list(DEFAULT_SCENARIOS),
+        metavar="NAME",
+        help=f"scenarios, or 'all' (default: {' '.join(DEFAULT_SCENARIOS)}; the pymunk ones, "
+        f"{' '.join(n for n in SCENARIO_NAMES if n not in DEFAULT_SCENARIOS)}, are opt-in)",
     )
     parser.add_argument(
         "--episodes", type=_positive_int, default=None, help="seeds per condition (default: each scenario's)"
@@ -65,6 +70,8 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-frequency", action="store_true", help="skip the frequency analysis")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
+    if args.scenarios == ["all"]:
+        args.scenarios = list(SCENARIO_NAMES)
     try:
         for s in args.scenarios:
             get_scenario(s)

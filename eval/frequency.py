@@ -166,9 +166,15 @@ def hinf_norm(sys: control.StateSpace) -> float:
     map is regular there. The backward-difference rate of :func:`reference_transfer` puts a pole
     at ``z = 0``, so we apply the same map here and hand the continuous system to ``control.norm``.
     """
+    a, b, c, d = (np.asarray(m, dtype=np.float64) for m in (sys.A, sys.B, sys.C, sys.D))
+    if not np.any(d):
+        # A transfer that vanishes (a controller that ignores r: its states never see the input) makes
+        # the Hamiltonian bisection of control.norm overflow; its norm is its (zero) peak.
+        peak = float(np.max(np.abs(np.asarray(control.frequency_response(sys, FREQUENCIES).complex))))
+        if peak < 1e-9:
+            return peak
     if not _is_discrete(sys):
         return float(control.norm(sys, "inf", method="scipy"))
-    a, b, c, d = (np.asarray(m, dtype=np.float64) for m in (sys.A, sys.B, sys.C, sys.D))
     eye = np.eye(a.shape[0])
     if np.any(np.isclose(np.abs(np.linalg.eigvals(a)), 1.0)):
         return math.inf

@@ -11,6 +11,7 @@ layout is :data:`eval.schema.LEADERBOARD_SCHEMA`.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -40,6 +41,18 @@ __all__ = [
 
 #: The classical agents (the reference agent MRAC among them) and the sanity probes.
 DEFAULT_AGENTS: tuple[str, ...] = ("lqr", "kalman-lqr", "mrac", "pid", "balance-only", "zero-force")
+
+
+def _one_torch_thread() -> None:
+    """Run learned policies' inference on one thread (when torch is loaded at all).
+
+    The board calls each policy on batches of a few hundred rows, where torch's thread pool only
+    adds synchronisation: on this 2-core machine under load, a SAC ``predict`` on 350 rows took
+    26 ms with 2 threads and 3.3 ms with 1 (measured 2026-12-16, load average about 7).
+    """
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
 
 
 def run_leaderboard(
@@ -78,6 +91,7 @@ def run_leaderboard(
     if not any(s == REFERENCE_AGENT for s in specs if isinstance(s, str)):
         specs.append(REFERENCE_AGENT)
     built = [resolve_agent(s) for s in specs]
+    _one_torch_thread()
     names = [
         agent_name(a) if not isinstance(s, str) or s.endswith(".zip") or ":" in s else s
         for s, a in zip(specs, built, strict=True)

@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 
 from eval.atomic import write_bytes
 from eval.runner import ScenarioRun
-from eval.scenarios import TRAINING_RANGE
+from eval.scenarios import SINE_AMPLITUDE, SLOW_SINE_OMEGA, TRAINING_RANGE
 
 if TYPE_CHECKING:
     from eval.board import Board
@@ -148,7 +148,8 @@ def plot_mass_sweep(board: Board, path: Path) -> Path | None:
         ax.set_yscale("log")
         ax.set_xlabel("rider mass (kg)")
         ax.set_ylabel("tracking cost J (log)")
-        ax.set_title(f"Mass sweep, {'1 m step' if kind == 'step' else '0.25 m 1 rad/s sine'} (x = fell)")
+        sine = f"{SINE_AMPLITUDE:g} m {SLOW_SINE_OMEGA:g} rad/s sine"
+        ax.set_title(f"Mass sweep, {'1 m step' if kind == 'step' else sine} (x = fell)")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     fig.tight_layout()

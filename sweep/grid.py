@@ -135,13 +135,25 @@ def evaluate_grid(
 def scores_from_costs(
     costs: Mapping[str, Sequence[float] | None], reference: Mapping[str, Sequence[float] | None]
 ) -> tuple[dict[str, float], float | None]:
-    """Per-scenario ``J(MRAC) / J(agent)`` and their geometric mean, exactly as the leaderboard scores them."""
+    """Per-scenario scores (geometric mean over conditions of ``J_c(MRAC) / J_c(agent)``) and their geometric
+    mean, exactly as the leaderboard scores them."""
     import numpy as np
 
     from eval.scoring import score_agent
 
-    as_arrays = {k: (None if v is None else np.asarray(v, dtype=np.float64)) for k, v in costs.items()}
-    ref = {k: (None if v is None else np.asarray(v, dtype=np.float64)) for k, v in reference.items()}
+    def by_condition(name: str, values: Sequence[float] | None) -> dict[str, Any] | None:
+        # The leaderboard scores each condition (frequency, mass, ...) apart: split the episodes as it does.
+        if values is None:
+            return None
+        j = np.asarray(values, dtype=np.float64)
+        conditions = _scenario(name, None).conditions
+        labels = [e.condition for e in _scenario(name, len(j) // len(conditions)).episodes]
+        if len(labels) != len(j):
+            raise ValueError(f"scenario {name!r}: {len(j)} costs do not split over its {len(conditions)} conditions")
+        return {c: j[[i for i, x in enumerate(labels) if x == c]] for c in conditions}
+
+    as_arrays = {k: by_condition(k, v) for k, v in costs.items()}
+    ref = {k: by_condition(k, v) for k, v in reference.items()}
     result = score_agent(as_arrays, ref, n_boot=1)
     per = {k: v[0] for k, v in result.per_scenario.items()}
     return per, (result.overall[0] if result.overall else None)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from eval.paper import FIGURES, main, reproduce
+from paper.reproduce import FIGURES, main, reproduce
 
 
 @pytest.mark.slow
