@@ -2,5 +2,5 @@
 
 Kept minimal on purpose: importing :mod:`eval` loads nothing, so the heavy plotting code is only
 imported by whoever needs it. The paper reproduction lives apart, in the :mod:`paper` package. Start with
-:mod:`eval.scenarios`, :mod:`eval.runner` and :mod:`eval.leaderboard` (DESIGN.md §6).
+:mod:`eval.scenarios`, :mod:`eval.runner` and :mod:`eval.leaderboard`.
 """

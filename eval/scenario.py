@@ -1,4 +1,4 @@
-"""The data types of a benchmark scenario: :class:`EpisodeSpec` and :class:`Scenario` (DESIGN.md §6).
+"""The data types of a benchmark scenario: :class:`EpisodeSpec` and :class:`Scenario`.
 
 A :class:`Scenario` is nothing but data: the reference signal, the rider masses, the
 disturbances (constructor arguments of :class:`segway_env.SegwayEnv`), the episode length and one

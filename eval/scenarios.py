@@ -1,4 +1,4 @@
-"""The benchmark scenarios: named, versioned data (DESIGN.md §6), designed from the plant.
+"""The benchmark scenarios: named, versioned data, designed from the plant.
 
 Every episode is reset with ``env.reset(seed=spec.seed, options=...)``, so the random initial
 state, the sensor noise and random pushes of an episode are fixed by its seed and every agent meets
@@ -95,7 +95,7 @@ __all__ = [
     "scenario_with_episodes",
 ]
 
-#: The evaluator's rider-mass grid, kg: wider than the training range on purpose (DESIGN.md §4).
+#: The evaluator's rider-mass grid, kg: wider than the training range on purpose, to separate in-range from out-of-range behaviour.
 MASS_GRID: tuple[float, ...] = (40.0, 60.0, 80.0, 100.0, 120.0, 140.0, 160.0)
 #: Sine frequencies of the ``sine`` scenario, rad/s (each a condition), and its amplitude, m.
 SINE_OMEGAS: tuple[float, ...] = (0.25, 0.35, 0.5)

@@ -1,4 +1,4 @@
-"""MRAC-relative scores per condition, with paired bootstrap intervals (DESIGN.md §6).
+"""MRAC-relative scores per condition, with paired bootstrap intervals.
 
 A scenario is made of *conditions* (one sine frequency, one rider mass, one initial tilt, ...),
 each run on the same seeded episodes by every agent. Score of agent ``a`` on scenario ``s``:
