@@ -10,8 +10,8 @@ controller is the agent's sampled-data controller (:func:`eval.linearise.control
 every agent acts once per control period, so every one (LQR, Kalman-LQR, PID, MRAC frozen at its
 initial gains, learned policies linearised at their own equilibrium) is analysed in discrete
 time at ``dt`` against the plant discretised by zero-order hold — a continuous analysis of a
-controller sampled at 100 Hz overstates its phase margin (SAC read 87° continuous, 60° sampled
-on the 2026-12 board). The two are joined with :func:`control.interconnect`; the reference
+controller sampled at 100 Hz ignores the hold's half-period delay and overstates its phase margin.
+The two are joined with :func:`control.interconnect`; the reference
 enters as the observation's ``r`` and ``ṙ``.
 
 Reference transfer functions

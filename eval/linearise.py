@@ -9,11 +9,12 @@ every controller is analysed in discrete time with the plant discretised by zero
   the same gain, sampled);
 - a stateless agent without it (a learned policy) is linearised at **its own equilibrium** by
   central finite differences of ``predict(deterministic=True)``. A policy whose action at
-  observation 0 is not zero (a bias: 68 N for the zoo's PPO, 106 N for its SAC, as measured in
-  the 2026-12 board) does not rest at the upright with the cart at 0: the only equilibria of the
-  plant have ``ẋ = θ = θ̇ = 0`` and zero force, so we look for the cart offset ``x*`` at which
-  the policy's action vanishes (observation of the state ``[x*, 0, 0, 0]`` with ``r = ṙ = 0``,
-  by bisection over ±:data:`SEARCH_RANGE` m) and take the derivatives there. The bias ``a(0)``
+  observation 0 is not zero (a bias: 68.4 N for the zoo's PPO, 106.3 N for its SAC, measured
+  2026-12-16; they command zero force at x* = −0.24 m and −0.15 m) does not rest at the upright
+  with the cart at 0: the only equilibria of the plant have ``ẋ = θ = θ̇ = 0`` and zero force,
+  so we look for the cart offset ``x*`` at which the policy's action vanishes (observation of
+  the state ``[x*, 0, 0, 0]`` with ``r = ṙ = 0``, by bisection over ±:data:`SEARCH_RANGE` m)
+  and take the derivatives there. The bias ``a(0)``
   (in N) and ``x*`` are reported; when no such ``x*`` exists the derivatives are taken at 0 and
   the report says so.
 """

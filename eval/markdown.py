@@ -49,7 +49,8 @@ def _resolved_section(doc: dict[str, Any], scen: list[str]) -> list[str]:
         "## Which differences are resolved",
         "",
         "Agents in score order; `a ≻ b`: the 95 % paired bootstrap interval of score(a)/score(b) lies above 1 (the "
-        "difference is resolved), `a ≈ b`: it contains 1 (not resolved by these episodes).",
+        "difference is resolved), `a ≈ b`: it contains 1 (not resolved by these episodes). Resolved means consistent "
+        "over the resampled seeds, not large: two agents whose scores print alike can be resolved.",
         "",
         f"- overall: {_chain(res.get('overall', []))}",
     ]
