@@ -2,50 +2,37 @@
 
 from __future__ import annotations
 
-import math
-from collections import deque
-from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from segway_env.cost import CostWeights
-from segway_env.disturbances import MassStep, Push, PushSchedule, RandomPushes
-from segway_env.dynamics import rk4_step_scalar
+from segway_env import kernel
+from segway_env.config import DEFAULT_MEASURED_NOISE, ConfigView, EnvConfig
+from segway_env.disturbances import PushSchedule
 from segway_env.episode import (
+    FIRST_FILL,
     RESET_OPTIONS,
     SPEED_BOUND,
-    EpisodeConfig,
-    check_reference,
-    evaluate_reference,
-    next_fill,
+    ReferenceTables,
+    check_options,
+    draw_starts,
     shared_time_grid,
-    start_episode,
 )
-from segway_env.params import MassRange, SegwayParams
-from segway_env.references import Reference, make_reference
+from segway_env.references import MixtureReference, Reference
 
 __all__ = ["DEFAULT_MEASURED_NOISE", "RESET_OPTIONS", "SPEED_BOUND", "SegwayEnv"]
 
 FloatArray = NDArray[np.float64]
 ObsType = NDArray[np.float32]
 
-#: Default sensor noise of ``SegwayMeasured-v0``: std of the cart position (m) and tilt (rad).
-DEFAULT_MEASURED_NOISE = (0.005, 0.002)
 #: Steps of the first time grid; it doubles whenever an episode runs past it (no TimeLimit).
 _GRID_STEPS = 1024
 
 
-def _positive(name: str, value: float, hint: str = "") -> float:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}{hint}")
-    return float(value)
-
-
-class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
+class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
     """A Segway with a human rider: a rigid rod on a cart (paper §2, corrected; DESIGN.md §3).
 
     ## Description
@@ -103,7 +90,10 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
     the rider mass uniform in ``rider_mass_range`` kg (default 60–140 kg; ``None`` keeps
     ``params.m``). ``reset(options=...)`` accepts ``rider_mass`` (kg), ``reference`` (one of
     ``"step"``, ``"sine"``, ``"square"``, ``"random"`` or a reference object) and
-    ``initial_state`` (4 floats); any other key is an error.
+    ``initial_state`` (4 floats); any other key is an error. Numbers may be numpy scalars;
+    booleans are refused. A reference that returns NaN or inf is refused with a ``ValueError`` when
+    it is evaluated (at reset, on the episode's time grid), one beyond the observation bounds gets a
+    ``UserWarning``.
 
     ## Episode End
 
@@ -111,6 +101,9 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
       track, ``|x| > track_limit`` (default 5 m).
     - Truncation: only by the ``TimeLimit`` of the registration, 1000 steps (10 s at
       ``dt = 0.01`` s).
+    - Stepping after ``terminated=True`` (without a reset) warns once, as CartPole does, and
+      returns the terminal observation again with reward 0.0 and ``terminated=True``; the state
+      stays where the episode ended.
 
     ## Info
 
@@ -130,12 +123,16 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
     Disturbances are configuration: ``pushes`` (a list of :class:`segway_env.Push` or
     :class:`segway_env.RandomPushes`), ``sensor_noise_std``, ``actuation_delay`` (control periods),
     ``force_limit`` (actuator saturation, N), ``mass_step`` (:class:`segway_env.MassStep`).
+    Every keyword is a field of :class:`segway_env.config.EnvConfig` (validated there, with the
+    same messages for ``gym.make``); ``SegwayEnv(config=EnvConfig(...))`` takes one whole.
 
     ## Vectorized environment
 
     ``gym.make_vec("Segway-v0", num_envs=n)`` builds :class:`segway_env.vector.SegwayVectorEnv`,
-    which steps all ``n`` rows in one batch (next-step autoreset); row ``i`` reproduces this env
-    reset with ``seed + i`` bit for bit. :class:`segway_env.sb3.SegwaySB3VecEnv` serves it to SB3.
+    which steps all ``n`` rows in one batch (next-step autoreset) with the same compiled kernel
+    (:mod:`segway_env.kernel`): a vector env of one row seeded ``s`` is this env seeded ``s`` bit
+    for bit, and every row follows this env's step exactly from the same episode start.
+    :class:`segway_env.sb3.SegwaySB3VecEnv` serves it to SB3.
 
     ## Version History
 
@@ -144,220 +141,164 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 100}  # noqa: RUF012 - Gymnasium API
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        *,
-        params: SegwayParams | None = None,
-        rider_mass_range: MassRange | tuple[float, float] | None = (60.0, 140.0),
-        observe: Literal["state", "measured"] = "state",
-        reference: str | Reference = "random",
-        dt: float = 0.01,
-        substeps: int = 1,
-        max_force: float = 500.0,
-        force_limit: float | None = None,
-        weights: CostWeights | None = None,
-        fall_angle: float = 0.6,
-        track_limit: float = 5.0,
-        fall_penalty: float = 100.0,
-        initial_state_scale: float = 0.05,
-        sensor_noise_std: float | Sequence[float] | None = None,
-        actuation_delay: int = 0,
-        pushes: Sequence[Push] | RandomPushes | None = None,
-        mass_step: MassStep | None = None,
-        horizon: float = 10.0,
-    ) -> None:
+    def __init__(self, render_mode: str | None = None, *, config: EnvConfig | None = None, **keywords: Any) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        if params is not None and not isinstance(params, SegwayParams):
-            raise TypeError(f"params must be a SegwayParams, got {type(params).__name__}")
-        self.params = params or SegwayParams()
-        if isinstance(rider_mass_range, tuple):
-            rider_mass_range = MassRange(*rider_mass_range)
-        self.rider_mass_range = rider_mass_range
-        if observe not in ("state", "measured"):
-            raise ValueError(f"observe must be 'state' or 'measured', got {observe!r}")
-        self.observe = observe
-        self._reference_spec = check_reference(reference)
-        self.dt = _positive("dt", dt, " s")
-        if not (isinstance(substeps, int) and substeps >= 1):
-            raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
-        self.substeps = substeps
-        self.max_force = _positive("max_force", max_force, " N; e.g. max_force=500.0")
-        self.force_limit = None if force_limit is None else _positive("force_limit", force_limit, " N")
-        self.weights = weights or CostWeights()
-        self.fall_angle = _positive("fall_angle", fall_angle, " rad")
-        self.track_limit = _positive("track_limit", track_limit, " m")
-        if not (math.isfinite(fall_penalty) and fall_penalty >= 0):
-            raise ValueError(f"fall_penalty must be finite and >= 0, got {fall_penalty!r}")
-        self.fall_penalty = float(fall_penalty)
-        if not (math.isfinite(initial_state_scale) and initial_state_scale >= 0):
-            raise ValueError(f"initial_state_scale must be finite and >= 0, got {initial_state_scale!r}")
-        self.initial_state_scale = float(initial_state_scale)
-        self.sensor_noise_std = self._check_noise(sensor_noise_std)
-        if not (isinstance(actuation_delay, int) and actuation_delay >= 0):
-            raise ValueError(f"actuation_delay must be an integer >= 0 (control periods), got {actuation_delay!r}")
-        self.actuation_delay = actuation_delay
-        if pushes is not None and not isinstance(pushes, RandomPushes):
-            pushes = tuple(pushes)
-            if not all(isinstance(p, Push) for p in pushes):
-                raise TypeError("pushes must be a RandomPushes or a sequence of Push")
-        self.pushes = pushes
-        if mass_step is not None and not isinstance(mass_step, MassStep):
-            raise TypeError(f"mass_step must be a MassStep or None, got {type(mass_step).__name__}")
-        self.mass_step = mass_step
-        self.horizon = _positive("horizon", horizon, " s (used to draw random references)")
+        self.config = EnvConfig.build(type(self).__name__, config, keywords)
+        kernel.warm_up()
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.dt))}
-
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        state_high = np.array([2 * self.track_limit, SPEED_BOUND, math.pi, SPEED_BOUND])
-        self._state_high = state_high
-        meas_high = state_high if observe == "state" else state_high[[0, 2]]
-        self._obs_high = np.concatenate([meas_high, [2 * self.track_limit, SPEED_BOUND]]).astype(np.float32)
+        self._obs_high = self.config.obs_high
         self.observation_space = spaces.Box(-self._obs_high, self._obs_high, dtype=np.float32)
-        self._neg_obs_high = -self._obs_high
         self._noisy = bool(np.any(self.sensor_noise_std))
-        #: The validated settings that start an episode, shared with the vector env.
-        self.episode_config = EpisodeConfig(
-            params=self.params,
-            rider_mass_range=self.rider_mass_range,
-            reference=self._reference_spec,
-            initial_state_scale=self.initial_state_scale,
-            track_limit=self.track_limit,
-            fall_angle=self.fall_angle,
-            horizon=self.horizon,
-            pushes=self.pushes,
-            mass_step=self.mass_step,
+        self._meas_dim = 4 if self.observe == "state" else 2
+        self._zeros = np.zeros(self._meas_dim)
+        self._c = kernel.constants(
+            self.dt, self.substeps, self.max_force, self.fall_angle, self.track_limit, self.fall_penalty, self.weights
         )
+        p = self.params
+        self._p = np.array([p.M, p.m, p.b, p.l, p.I, p.g])
+        self._out = np.zeros(8)
+        self._obs = np.zeros(self._meas_dim + 2, dtype=np.float32)
+        self._tables = ReferenceTables(self.dt, _GRID_STEPS, 2 * self.track_limit)
 
         self._state = np.zeros(4)
         self._time = 0.0
-        # Step index of the episode, the time grid t_k and the lazily filled reference table r(t_k).
+        # Step index, time grid t_k and the episode's reference on it (a mixture is filled lazily).
         self._k = 0
         self._times = shared_time_grid(self.dt, _GRID_STEPS)
         self._ref_r = np.zeros(len(self._times))
         self._ref_rd = np.zeros(len(self._times))
         self._ref_filled = 0
+        self._mixture: tuple[FloatArray, int] | None = None
         self._rider_mass = self.params.m
         self._plant = self.params
-        self._reference: Reference = make_reference("step", np.random.default_rng(0))
-        self._delay_line: deque[float] = deque()
+        self._reference: Reference = MixtureReference((0.0,), (0.0,), (0.0,), (1.0,))
+        self._delay_line: list[float] = []
         self._push_schedule = PushSchedule(None, np.random.default_rng(0))
         self._mass_stepped = False
+        self._terminated = False
+        self._last: tuple[ObsType, dict[str, Any]] | None = None
         self._renderer: Any = None
-
-    # ------------------------------------------------------------------ validation helpers
-    @staticmethod
-    def _check_reference(reference: object) -> str | Reference:
-        return check_reference(reference)
-
-    def _check_noise(self, std: float | Sequence[float] | None) -> FloatArray:
-        n = 4 if self.observe == "state" else 2
-        if std is None:
-            arr = np.zeros(4) if self.observe == "state" else np.asarray(DEFAULT_MEASURED_NOISE)
-        else:
-            arr = (
-                np.broadcast_to(np.asarray(std, dtype=np.float64), (n,)).copy()
-                if np.ndim(std) == 0
-                else np.asarray(std, dtype=np.float64)
-            )
-        if arr.shape != (n,):
-            raise ValueError(
-                f"sensor_noise_std must be a float or {n} floats for observe={self.observe!r}, got shape {arr.shape}"
-            )
-        if not (np.all(np.isfinite(arr)) and np.all(arr >= 0)):
-            raise ValueError(f"sensor_noise_std must be finite and >= 0, got {arr.tolist()}")
-        return arr
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
         super().reset(seed=seed)
-        episode = start_episode(self.episode_config, self.np_random, options)
-        state, mass = episode.state, episode.rider_mass
-        self._reference = episode.reference
-        self._state = state
+        start = draw_starts(self.config, self.np_random, [check_options(self.config, options)])
+        self._state = start.states[0].copy()
+        self._rider_mass = float(start.masses[0])
+        self._plant = self.params.with_rider_mass(self._rider_mass)
         self._time = 0.0
-        self._rider_mass = mass
-        self._plant = self.params.with_rider_mass(mass)
-        self._delay_line = deque([0.0] * self.actuation_delay)
-        self._push_schedule = episode.push_schedule
-        self._mass_stepped = False
         self._k = 0
-        self._ref_filled = 0
-        self._fill_reference(0)
+        self._set_reference(start.references[0], start.mixtures[0], int(start.counts[0]))
+        self._delay_line = [0.0] * self.actuation_delay
+        self._push_schedule = start.schedules[0]
+        self._mass_stepped = False
+        self._terminated = False
         r, r_dot = self._ref_r[0], self._ref_rd[0]
-        obs = self._observation(r, r_dot)
-        info = self._info(r, r_dot, force=0.0, push=0.0, cost=self._cost(r, r_dot, 0.0))
+        z = self.np_random.normal(0.0, 1.0, size=self._meas_dim) if self._noisy else self._zeros
+        kernel.observe_single(self._state, z, self.config.noise_std, r, r_dot, self._obs_high, self._obs)
+        x, x_dot, theta, theta_dot = self._state.tolist()
+        cost = self.weights.rate_terms(x, x_dot, theta, theta_dot, float(r), float(r_dot), 0.0)
+        info = self._info(r, r_dot, force=0.0, push=0.0, cost=cost)
         if self.render_mode == "human":
             self.render()
-        return obs, info
+        return self._obs.copy(), info
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
             a0 = float(action[0])  # the common case, without a conversion
         else:
-            a = np.asarray(action, dtype=np.float64)
+            a = np.asarray(action)
             if a.shape != (1,):
                 raise ValueError(
                     f"action must have shape (1,), got {a.shape}; pass e.g. np.array([0.5], dtype=np.float32)"
                 )
+            if a.dtype.kind not in "iuf":
+                raise ValueError(f"action must hold a real number, got {action!r} (dtype {a.dtype})")
             a0 = float(a[0])
-        if not math.isfinite(a0):
+        if a0 != a0 or a0 in (np.inf, -np.inf):
             raise ValueError(f"action must be finite, got {a0!r}")
+        if self._terminated:
+            return self._after_termination()
         force = min(max(a0, -1.0), 1.0) * self.max_force
         if self.force_limit is not None:
             force = min(max(force, -self.force_limit), self.force_limit)
         if self.actuation_delay:
             self._delay_line.append(force)
-            force = self._delay_line.popleft()
+            force = self._delay_line.pop(0)
         if self.mass_step is not None and not self._mass_stepped and self._time >= self.mass_step.time - 1e-12:
             self._mass_stepped = True
             self._rider_mass += self.mass_step.delta
             self._plant = self.params.with_rider_mass(self._rider_mass)
-        push = self._push_schedule.force(self._time)
+        push = self._push_schedule.force(self._time) if self.pushes is not None else 0.0
 
-        # Cost of the period, evaluated at its start (state, reference and held force).
         k = self._k
         if k + 1 >= self._ref_filled:
             self._fill_reference(k + 1)
-        r, r_dot = self._ref_r[k], self._ref_rd[k]
-        cost = self._cost(r, r_dot, force / self.max_force)
-        reward = -self.dt * float(sum(cost.values()))
-
-        self._advance(force, push)
+        z = self.np_random.normal(0.0, 1.0, size=self._meas_dim) if self._noisy else self._zeros
+        r1, rd1 = self._ref_r[k + 1], self._ref_rd[k + 1]
+        self._transition(force, push, self._ref_r[k], self._ref_rd[k], r1, rd1, z)
+        c0, c1, c2, c3, c4, reward, fell, _ = self._out.tolist()
         self._k = k + 1
         self._time = float(self._times[k + 1])
-        x, x_dot, theta, theta_dot = self._state.tolist()
-        finite = math.isfinite(x) and math.isfinite(x_dot) and math.isfinite(theta) and math.isfinite(theta_dot)
-        terminated = (not finite) or abs(theta) > self.fall_angle or abs(x) > self.track_limit
+        terminated = fell > 0.0
+        self._terminated = terminated
+        cost = {"position": c0, "velocity": c1, "tilt": c2, "tilt_rate": c3, "effort": c4}
+        obs = self._obs.copy()
+        info = self._info(r1, rd1, force=force, push=push, cost=cost)
         if terminated:
-            reward -= self.fall_penalty
-        if not finite:  # cannot happen for finite inputs within a fall; guard the API anyway
-            self._state = np.nan_to_num(self._state, nan=0.0, posinf=1e6, neginf=-1e6)
-        r, r_dot = self._ref_r[k + 1], self._ref_rd[k + 1]
-        obs = self._observation(r, r_dot)
-        info = self._info(r, r_dot, force=force, push=push, cost=cost)
+            self._last = (obs, info)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info
 
-    def _advance(self, force: float, push: float) -> None:
-        """Advance ``self._state`` by one control period ``dt`` with the held force ``force`` and push ``push`` (N).
+    def _transition(self, force: float, push: float, r: float, rd: float, r1: float, rd1: float, z: FloatArray) -> None:
+        """One control period: advance ``self._state``; fill ``self._out`` (kernel layout) and ``self._obs``.
 
-        The integration hook of :meth:`step`: RK4 of the equations of :mod:`segway_env.dynamics`,
-        on Python floats (:func:`~segway_env.dynamics.rk4_step_scalar`, bit-identical to the batched
-        :func:`~segway_env.dynamics.rk4_step` the vector env uses); another backend
+        The integration hook of :meth:`step`: the compiled :func:`segway_env.kernel.step_single`
+        (RK4 of :mod:`segway_env.dynamics`, the vector env's very code); another backend
         (``SegwayRigid-v0``) overrides it and keeps everything else of the step.
         """
-        self._state = np.array(rk4_step_scalar(self._state.tolist(), force, push, self.dt, self._plant, self.substeps))
+        kernel.step_single(
+            self._state, force, push, r, rd, r1, rd1, self._rider_mass, self._c, self._p, z,
+            self.config.noise_std, self._obs_high, self._out, self._obs,
+        )  # fmt: skip
 
-    def _cost(self, r: float, r_dot: float, action: float) -> dict[str, float]:
-        """Cost-rate terms (per s) of the current state, as floats (the same bits as the vector env's rows)."""
-        x, x_dot, theta, theta_dot = self._state.tolist()
-        return self.weights.rate_terms(x, x_dot, theta, theta_dot, float(r), float(r_dot), float(action))  # type: ignore[no-any-return]
+    def _after_termination(self) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
+        if self._last is None:  # pragma: no cover - set by the terminating step
+            raise RuntimeError("call reset() before step()")
+        obs, info = self._last
+        if not info.get("stepped_after_termination"):
+            gym.logger.warn(
+                "You are calling 'step()' even though this environment has already returned terminated = True. "
+                "Call 'reset()' once you receive 'terminated = True': until then step() returns the terminal "
+                "observation with reward 0.0 and terminated = True, and the state stays where it ended."
+            )
+            info = {**info, "stepped_after_termination": True}
+            self._last = (obs, info)
+        return obs.copy(), 0.0, True, False, dict(info)
+
+    def _set_reference(self, reference: Reference | None, mix: FloatArray, count: int) -> None:
+        """Point the episode's reference table at ``reference`` or at the mixture ``mix`` (``count`` segments)."""
+        if reference is None:
+            self._mixture = (mix, count)
+            self._reference = MixtureReference.from_array(mix, count)
+            self._ref_r = np.zeros(len(self._times))
+            self._ref_rd = np.zeros(len(self._times))
+            self._ref_filled = 0
+            self._fill_reference(0)
+        else:
+            self._mixture = None
+            self._reference = reference
+            if len(self._tables) > 64:  # one episode needs one table: drop the ones of past episodes
+                self._tables = ReferenceTables(self.dt, len(self._times) - 1, 2 * self.track_limit)
+            j = self._tables.index(reference)
+            self._ref_r, self._ref_rd = self._tables.r[j], self._tables.rd[j]
+            self._ref_filled = len(self._times)
 
     def _fill_reference(self, needed: int) -> None:
         """Evaluate the episode's reference on the time grid so that step index ``needed`` is covered."""
@@ -366,13 +307,22 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
             while steps < needed:
                 steps *= 2
             self._times = shared_time_grid(self.dt, steps)
+            self._tables = ReferenceTables(self.dt, steps, 2 * self.track_limit)
+            if self._mixture is None:
+                j = self._tables.index(self._reference)
+                self._ref_r, self._ref_rd = self._tables.r[j], self._tables.rd[j]
+                self._ref_filled = len(self._times)
+                return
             self._ref_r = np.concatenate([self._ref_r[: self._ref_filled], np.zeros(steps + 1 - self._ref_filled)])
             self._ref_rd = np.concatenate([self._ref_rd[: self._ref_filled], np.zeros(steps + 1 - self._ref_filled)])
+        if self._mixture is None:
+            return
+        mix, count = self._mixture
         start = self._ref_filled
-        stop = next_fill(start, needed, len(self._times))
-        r, r_dot = evaluate_reference(self._reference, self._times[start:stop])
+        stop = len(self._times) if start else min(len(self._times), max(needed + 1, FIRST_FILL))
+        r, rd = kernel.mixture_table(self._times[start:stop], mix, count)
         self._ref_r[start:stop] = r
-        self._ref_rd[start:stop] = r_dot
+        self._ref_rd[start:stop] = rd
         self._ref_filled = stop
 
     def render(self) -> NDArray[np.uint8] | None:
@@ -387,8 +337,7 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
             self._renderer = SegwayRenderer(
                 self.render_mode, self.track_limit, self.params.l, self.metadata["render_fps"]
             )
-        r, _ = self._reference(self._time)
-        frame: NDArray[np.uint8] | None = self._renderer.draw(self._state, float(r), self._rider_mass)
+        frame: NDArray[np.uint8] | None = self._renderer.draw(self._state, float(self._ref_r[self._k]), self._rider_mass)
         return frame
 
     def close(self) -> None:
@@ -407,23 +356,7 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
         """The rider mass of the current episode, kg (after any mass step)."""
         return self._rider_mass
 
-    def _observation(self, r: float, r_dot: float) -> ObsType:
-        s = self._state
-        meas = s if self.observe == "state" else s[[0, 2]]
-        if self._noisy:
-            meas = meas + self.np_random.normal(0.0, 1.0, size=meas.shape) * self.sensor_noise_std
-        n = len(meas)
-        obs64 = np.empty(n + 2)
-        obs64[:n] = meas
-        obs64[n] = r
-        obs64[n + 1] = r_dot
-        # The bounds lie beyond every non-terminal state; clipping acts only after a fall.
-        obs = obs64.astype(np.float32)
-        np.maximum(obs, self._neg_obs_high, out=obs)
-        np.minimum(obs, self._obs_high, out=obs)
-        return obs
-
-    def _info(self, r: float, r_dot: float, *, force: float, push: float, cost: dict[str, Any]) -> dict[str, Any]:
+    def _info(self, r: float, r_dot: float, *, force: float, push: float, cost: dict[str, float]) -> dict[str, Any]:
         return {
             "time": self._time,
             "rider_mass": self._rider_mass,
@@ -432,5 +365,5 @@ class SegwayEnv(gym.Env[ObsType, NDArray[np.float32]]):
             "state": self._state.copy(),
             "force": float(force),
             "push": float(push),
-            "cost": {k: float(v) for k, v in cost.items()},
+            "cost": cost,
         }

@@ -1,17 +1,21 @@
 """Per-episode logic shared by :class:`~segway_env.SegwayEnv` and :class:`~segway_env.vector.SegwayVectorEnv`.
 
-An episode is fixed at reset by four draws from the environment's generator, in this order:
-the initial state, the rider mass, the reference signal and the push schedule
-(:func:`start_episode`). Everything else an episode needs is a function of the step index
-``k``: the time ``t_k`` (accumulated as ``t += dt``, exactly as a scalar clock would), the
-reference ``r(t_k)`` and, for fixed pushes, the push force. :class:`StepTable` evaluates those
-once per episode (or once per configuration) on the time grid, so the single env and every row
-of the vector env read the same numbers instead of re-evaluating Python objects every step.
+Episodes start in batches (:func:`draw_starts`): the rows being reset draw, from one generator and
+in this order, their initial states (one ``(k, 4)`` draw), their rider masses (one ``(k,)``
+draw), their random references (:func:`~segway_env.references.sample_mixtures`, one batch) and
+their push schedules (row by row, only for :class:`~segway_env.RandomPushes`). The single env is
+the batch of one, so a vector env of one row seeded ``s`` is the single env seeded ``s``.
+
+Everything else an episode needs is a function of the step index ``k``: the time ``t_k``
+(accumulated as ``t += dt``, exactly as a scalar clock would), the reference ``r(t_k)`` (a random
+mixture is evaluated by the compiled kernel; any other reference once per configuration on the
+time grid, :class:`ReferenceTables`) and, for fixed pushes, the push force.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -19,22 +23,22 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from segway_env.disturbances import MassStep, Push, PushSchedule, RandomPushes
-from segway_env.params import MassRange, SegwayParams
-from segway_env.references import REFERENCE_NAMES, Reference, make_reference
+from segway_env.config import EnvConfig, as_number, check_reference
+from segway_env.disturbances import Push, PushSchedule
+from segway_env.references import MixtureReference, Reference, make_reference, sample_mixtures
 
 __all__ = [
     "FIRST_FILL",
     "RESET_OPTIONS",
     "SPEED_BOUND",
-    "Episode",
-    "EpisodeConfig",
-    "check_reference",
+    "ReferenceTables",
+    "Starts",
+    "check_options",
+    "draw_starts",
+    "evaluate_checked",
     "evaluate_reference",
     "fixed_push_table",
-    "next_fill",
     "shared_time_grid",
-    "start_episode",
     "time_grid",
 ]
 
@@ -46,98 +50,41 @@ SPEED_BOUND = 50.0
 RESET_OPTIONS = ("rider_mass", "reference", "initial_state")
 
 
-def check_reference(reference: object) -> str | Reference:
-    """Validate a reference spec: one of :data:`~segway_env.references.REFERENCE_NAMES` or a callable."""
-    if isinstance(reference, str):
-        if reference not in REFERENCE_NAMES:
-            raise ValueError(f"reference must be one of {REFERENCE_NAMES} or a Reference object, got {reference!r}")
-        return reference
-    if not callable(reference):
-        raise TypeError(f"reference must be a name or a callable t -> (r, r_dot), got {type(reference).__name__}")
-    return reference  # type: ignore[return-value]
-
-
-@dataclass(frozen=True)
-class EpisodeConfig:
-    """The validated settings that decide how an episode starts (built by :class:`~segway_env.SegwayEnv`).
-
-    Attributes
-    ----------
-    params : SegwayParams
-        Nominal physical parameters; ``params.m`` is the rider mass when ``rider_mass_range`` is None.
-    rider_mass_range : MassRange or None
-        Range of the per-episode rider mass, kg.
-    reference : str or Reference
-        Default reference spec of an episode.
-    initial_state_scale : float
-        Half-width of the uniform initial state, SI units.
-    track_limit : float
-        Half-length of the track, m.
-    fall_angle : float
-        Tilt beyond which the rider has fallen, rad.
-    horizon : float
-        Length over which random references are drawn, s.
-    pushes : tuple of Push, RandomPushes or None
-        Pushes on the rider.
-    mass_step : MassStep or None
-        Rider-mass step mid-episode.
-    """
-
-    params: SegwayParams
-    rider_mass_range: MassRange | None
-    reference: str | Reference
-    initial_state_scale: float
-    track_limit: float
-    fall_angle: float
-    horizon: float
-    pushes: tuple[Push, ...] | RandomPushes | None
-    mass_step: MassStep | None
-
-
 @dataclass
-class Episode:
-    """What :func:`start_episode` drew: the initial state, the rider mass (kg), the reference and the pushes."""
+class Starts:
+    """What :func:`draw_starts` drew for ``k`` rows.
 
-    state: FloatArray
-    rider_mass: float
-    reference: Reference
-    push_schedule: PushSchedule
-
-
-def _positive(name: str, value: object, hint: str = "") -> float:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}{hint}")
-    return float(value)
-
-
-def start_episode(config: EpisodeConfig, rng: np.random.Generator, options: Mapping[str, Any] | None) -> Episode:
-    """Validate ``options`` and draw a new episode from ``rng`` (state, mass, reference, pushes).
-
-    Parameters
-    ----------
-    config : EpisodeConfig
-        The environment's validated settings.
-    rng : numpy.random.Generator
-        The episode's generator (the env's ``np_random``); the draw order is fixed so that the
-        same seed gives the same episode in the single and in the vector env.
-    options : mapping or None
-        ``reset`` options; see :data:`RESET_OPTIONS`.
-
-    Returns
-    -------
-    Episode
+    ``states`` (k, 4) and ``masses`` (k,) in SI units; ``mixtures`` (k, 4, S) and ``counts`` (k,)
+    hold each random reference in the kernel's form (``counts[j] = 0``: row ``j`` has the
+    reference ``references[j]`` instead); ``schedules`` the rows' push schedules.
     """
-    options = dict(options or {})
+
+    states: FloatArray
+    masses: FloatArray
+    mixtures: FloatArray
+    counts: NDArray[np.int64]
+    references: list[Reference | None]
+    schedules: list[PushSchedule]
+
+
+def check_options(config: EnvConfig, options: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Validate ``reset`` options (:data:`RESET_OPTIONS`) and return them parsed."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
     unknown = set(options) - set(RESET_OPTIONS)
     if unknown:
         raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed options are {list(RESET_OPTIONS)}")
+    parsed: dict[str, Any] = {}
     if "initial_state" in options:
-        state = np.asarray(options["initial_state"], dtype=np.float64)
-        if state.shape != (4,) or not np.all(np.isfinite(state)):
+        raw = options["initial_state"]
+        state = np.asarray(raw)
+        if state.dtype.kind not in "iuf" or state.shape != (4,) or not np.all(np.isfinite(state)):
             raise ValueError(
-                "options['initial_state'] must be 4 finite floats [x, x_dot, theta, theta_dot], "
-                f"got {options['initial_state']!r}"
+                f"options['initial_state'] must be 4 finite floats [x, x_dot, theta, theta_dot], got {raw!r}"
             )
+        state = state.astype(np.float64)
         if (
             abs(state[0]) > config.track_limit
             or abs(state[2]) > config.fall_angle
@@ -148,23 +95,169 @@ def start_episode(config: EpisodeConfig, rng: np.random.Generator, options: Mapp
                 f"track_limit={config.track_limit} m, |theta| <= fall_angle={config.fall_angle} rad "
                 f"and speeds <= {SPEED_BOUND}"
             )
-        state = state.copy()
-    else:
-        state = rng.uniform(-config.initial_state_scale, config.initial_state_scale, size=4)
+        parsed["initial_state"] = state
     if "rider_mass" in options:
-        mass = _positive("options['rider_mass']", options["rider_mass"], " kg")
-    elif config.rider_mass_range is not None:
-        mass = float(rng.uniform(config.rider_mass_range.low, config.rider_mass_range.high))
+        mass = as_number("options['rider_mass']", options["rider_mass"], " in kg (e.g. 80.0)")
+        if not (math.isfinite(mass) and mass > 0):
+            raise ValueError(f"options['rider_mass'] must be a finite number > 0, got {mass!r} kg")
+        if config.mass_step is not None and mass + config.mass_step.delta <= 0:
+            raise ValueError(
+                f"mass_step.delta={config.mass_step.delta} kg would make the rider mass "
+                f"{mass + config.mass_step.delta} kg <= 0; use a smaller cargo change"
+            )
+        parsed["rider_mass"] = mass
+    if "reference" in options:
+        parsed["reference"] = check_reference(options["reference"])
+    return parsed
+
+
+def draw_starts(config: EnvConfig, rng: np.random.Generator, options: Sequence[dict[str, Any]]) -> Starts:
+    """Draw the episode starts of ``len(options)`` rows from ``rng`` (order: module docstring).
+
+    ``options`` are the rows' parsed options (:func:`check_options`); a given initial state, mass
+    or reference replaces that row's draw (and draws nothing).
+    """
+    k = len(options)
+    plain = not any(options)
+    scale = config.initial_state_scale
+    if plain:
+        states = rng.uniform(-scale, scale, size=(k, 4))
     else:
-        mass = config.params.m
-    spec = check_reference(options.get("reference", config.reference))
-    reference = make_reference(spec, rng, horizon=config.horizon)
-    if config.mass_step is not None and mass + config.mass_step.delta <= 0:
+        states = np.empty((k, 4))
+        drawn = [j for j in range(k) if "initial_state" not in options[j]]
+        if drawn:
+            states[drawn] = rng.uniform(-scale, scale, size=(len(drawn), 4))
+        for j in range(k):
+            if "initial_state" in options[j]:
+                states[j] = options[j]["initial_state"]
+    mass_range = config.mass_range
+    if plain:
+        masses = rng.uniform(mass_range.low, mass_range.high, size=k) if mass_range else np.full(k, config.params.m)
+    else:
+        masses = np.full(k, config.params.m)
+        drawn = [j for j in range(k) if "rider_mass" not in options[j]]
+        if drawn and mass_range is not None:
+            masses[drawn] = rng.uniform(mass_range.low, mass_range.high, size=len(drawn))
+        for j in range(k):
+            if "rider_mass" in options[j]:
+                masses[j] = options[j]["rider_mass"]
+    if config.mass_step is not None and np.any(masses + config.mass_step.delta <= 0):
         raise ValueError(
             f"mass_step.delta={config.mass_step.delta} kg would make the rider mass "
-            f"{mass + config.mass_step.delta} kg <= 0; use a smaller cargo change"
+            f"{masses.min() + config.mass_step.delta} kg <= 0; use a smaller cargo change or a heavier rider_mass_range"
         )
-    return Episode(state, mass, reference, PushSchedule(config.pushes, rng))
+    specs = [config.reference] * k if plain else [o.get("reference", config.reference) for o in options]
+    random_rows = [j for j in range(k) if isinstance(specs[j], str) and specs[j] == "random"]
+    drawn_mix, drawn_counts = sample_mixtures(rng, len(random_rows), horizon=config.horizon)
+    width = drawn_mix.shape[2]
+    references: list[Reference | None] = [None] * k
+    for j in range(k):
+        spec = specs[j]
+        if isinstance(spec, MixtureReference):
+            width = max(width, len(spec.starts))
+        elif not (isinstance(spec, str) and spec == "random"):
+            references[j] = make_reference(spec, rng, horizon=config.horizon)
+    if len(random_rows) == k:
+        mixtures, counts = drawn_mix, drawn_counts
+    else:
+        mixtures = np.zeros((k, 4, width))
+        counts = np.zeros(k, dtype=np.int64)
+        mixtures[random_rows, :, : drawn_mix.shape[2]] = drawn_mix
+        counts[random_rows] = drawn_counts
+        for j in range(k):
+            spec = specs[j]
+            if isinstance(spec, MixtureReference):
+                mixtures[j, :, : len(spec.starts)] = spec.as_array()
+                counts[j] = len(spec.starts)
+    schedules = [PushSchedule(config.pushes, rng) for _ in range(k)] if config.pushes is not None else [_NO_PUSHES] * k
+    return Starts(states, masses, mixtures, counts, references, schedules)
+
+
+_NO_PUSHES = PushSchedule(None, np.random.default_rng(0))
+
+
+def evaluate_checked(reference: Reference, times: FloatArray, obs_bound: float) -> tuple[FloatArray, FloatArray]:
+    """:func:`evaluate_reference`, refusing non-finite values and warning beyond the observation bound."""
+    r, rd = evaluate_reference(reference, times)
+    bad = ~(np.isfinite(r) & np.isfinite(rd))
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"reference {reference!r} returned a non-finite value at t={times[j]:g} s: r={float(r[j])!r}, "
+            f"r_dot={float(rd[j])!r}; a reference must return finite (r in m, r_dot in m/s) at every time"
+        )
+    peak, peak_rate = float(np.max(np.abs(r))), float(np.max(np.abs(rd)))
+    if peak > obs_bound or peak_rate > SPEED_BOUND:
+        warnings.warn(
+            f"reference {reference!r} reaches |r| = {peak:g} m / |r_dot| = {peak_rate:g} m/s, beyond the observation "
+            f"bounds {obs_bound:g} m (2 x track_limit) / {SPEED_BOUND:g} m/s: the observation clips it and the "
+            "cart cannot follow it on the track; use a reference within the track",
+            UserWarning,
+            stacklevel=4,
+        )
+    return r, rd
+
+
+class ReferenceTables:
+    """``r(t_k)``, ``ṙ(t_k)`` on the time grid of each distinct (non-mixture) reference, evaluated once.
+
+    ``index(reference)`` gives a row of :attr:`r` / :attr:`rd` (shape ``(tables, steps + 1)``);
+    equal (hashable) references share a row. :meth:`grow` extends the grid (no TimeLimit).
+    """
+
+    def __init__(self, dt: float, steps: int, obs_bound: float) -> None:
+        self.dt, self.obs_bound = dt, obs_bound
+        self.times = shared_time_grid(dt, steps)
+        self.r = np.zeros((0, steps + 1))
+        self.rd = np.zeros((0, steps + 1))
+        self._rows: dict[Any, int] = {}
+        self._refs: list[Reference] = []  # kept alive: unhashable ones are keyed by id()
+
+    def _key(self, reference: Reference) -> Any:
+        try:
+            hash(reference)
+        except TypeError:
+            return ("id", id(reference))
+        return reference
+
+    def index(self, reference: Reference) -> int:
+        """The table row of ``reference`` (evaluated now if it is new)."""
+        key = self._key(reference)
+        j = self._rows.get(key)
+        if j is None:
+            r, rd = evaluate_checked(reference, self.times, self.obs_bound)
+            self.r = np.vstack([self.r, r[None]])
+            self.rd = np.vstack([self.rd, rd[None]])
+            j = self._rows[key] = len(self._refs)
+            self._refs.append(reference)
+        return j
+
+    def __len__(self) -> int:
+        return len(self._refs)
+
+    def reference(self, j: int) -> Reference:
+        """The reference of table row ``j``."""
+        return self._refs[j]
+
+    def compact(self, live: NDArray[np.int64]) -> NDArray[np.int64]:
+        """Drop the tables no entry of ``live`` uses; return ``live`` renumbered (``-1`` entries kept)."""
+        keep = np.unique(live[live >= 0])
+        refs = [self._refs[j] for j in keep.tolist()]
+        self.r, self.rd = self.r[keep], self.rd[keep]
+        self._refs = refs
+        self._rows = {self._key(ref): j for j, ref in enumerate(refs)}
+        renumber = np.full(max(1, int(keep.max()) + 1 if len(keep) else 1), -1, dtype=np.int64)
+        renumber[keep] = np.arange(len(keep))
+        return np.where(live >= 0, renumber[np.maximum(live, 0)], -1)
+
+    def grow(self, steps: int) -> None:
+        """Re-evaluate every table on a grid of ``steps`` periods."""
+        self.times = shared_time_grid(self.dt, steps)
+        self.r = np.zeros((len(self._refs), steps + 1))
+        self.rd = np.zeros((len(self._refs), steps + 1))
+        for j, ref in enumerate(self._refs):
+            self.r[j], self.rd[j] = evaluate_checked(ref, self.times, self.obs_bound)
+
 
 
 def time_grid(dt: float, n_steps: int) -> FloatArray:
@@ -207,18 +300,8 @@ def fixed_push_table(pushes: Sequence[Push], times: FloatArray) -> FloatArray:
     return np.fromiter((schedule.force(float(t)) for t in times), dtype=np.float64, count=len(times))
 
 
-#: Steps of the reference table filled at reset; the second fill covers the rest of the grid.
+#: Steps of a random reference filled at reset in the single env; the second fill covers the rest.
 FIRST_FILL = 64
-
-
-def next_fill(filled: int, needed: int, capacity: int) -> int:
-    """How far to fill a lazily evaluated per-episode table so that index ``needed`` is covered.
-
-    The first fill covers :data:`FIRST_FILL` steps, which keeps short episodes (a fall after a
-    few dozen steps) cheap; the second covers the rest of the grid, so a long episode costs two
-    evaluations of its reference.
-    """
-    return min(capacity, max(needed + 1, FIRST_FILL if filled == 0 else capacity))
 
 
 _TIME_GRIDS: dict[tuple[float, int], FloatArray] = {}

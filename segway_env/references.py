@@ -23,6 +23,7 @@ __all__ = [
     "SquareReference",
     "StepReference",
     "make_reference",
+    "sample_mixtures",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -156,21 +157,20 @@ class MixtureReference:
         ``sine_probability``, with amplitude uniform in ``[0, max_amplitude]`` m and ``omega``
         uniform in ``omega_range`` rad/s; segment lengths are uniform in ``segment_range`` s.
         """
-        _positive("horizon", horizon)
-        lo, hi = segment_range
-        if not 0 < lo <= hi:
-            raise ValueError(f"segment_range must satisfy 0 < low <= high, got {segment_range}")
-        starts, levels, amps, omegas = [0.0], [], [], []
-        while True:
-            levels.append(float(rng.uniform(-max_level, max_level)))
-            is_sine = rng.random() < sine_probability
-            amps.append(float(rng.uniform(0.0, max_amplitude)) if is_sine else 0.0)
-            omegas.append(float(rng.uniform(*omega_range)))
-            nxt = starts[-1] + float(rng.uniform(lo, hi))
-            if nxt >= horizon:
-                break
-            starts.append(nxt)
-        return cls(tuple(starts), tuple(levels), tuple(amps), tuple(omegas))
+        mix, counts = sample_mixtures(
+            rng, 1, horizon, max_level, max_amplitude, omega_range, segment_range, sine_probability
+        )
+        return cls.from_array(mix[0], int(counts[0]))
+
+    @classmethod
+    def from_array(cls, mix: FloatArray, count: int) -> MixtureReference:
+        """The mixture of the first ``count`` columns of ``mix = [starts, levels, amplitudes, omegas]`` (4, S)."""
+        starts, levels, amps, omegas = (tuple(float(v) for v in row[:count]) for row in mix)
+        return cls(starts, levels, amps, omegas)
+
+    def as_array(self) -> FloatArray:
+        """``[starts, levels, amplitudes, omegas]`` as a (4, S) float64 array (the compiled kernel's form)."""
+        return np.array([self.starts, self.levels, self.amplitudes, self.omegas], dtype=np.float64)
 
     def __call__(self, t: TimeLike) -> tuple[Any, Any]:
         ta = np.asarray(t, dtype=np.float64)
@@ -181,6 +181,40 @@ class MixtureReference:
         tau = ta - self._starts[i]
         r = level + amp * np.sin(omega * tau)
         return _out(t, r, amp * omega * np.cos(omega * tau))
+
+
+def sample_mixtures(
+    rng: np.random.Generator,
+    k: int,
+    horizon: float = 10.0,
+    max_level: float = 1.5,
+    max_amplitude: float = 0.75,
+    omega_range: tuple[float, float] = (0.2, 2.0),
+    segment_range: tuple[float, float] = (2.0, 5.0),
+    sine_probability: float = 0.5,
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Draw ``k`` mixtures in one batch (the distribution of :meth:`MixtureReference.sample`).
+
+    Returns ``mix`` of shape ``(k, 4, S)`` (rows ``starts, levels, amplitudes, omegas``, with
+    ``S = ceil(horizon / segment_range[0])`` columns, enough for any draw) and ``counts`` (k,):
+    the segments each mixture uses. Draw order: levels, sine coin flips, amplitudes, omegas and
+    segment lengths, each as one ``(k, S)`` array.
+    """
+    _positive("horizon", horizon)
+    lo, hi = segment_range
+    if not 0 < lo <= hi:
+        raise ValueError(f"segment_range must satisfy 0 < low <= high, got {segment_range}")
+    cols = max(1, math.ceil(horizon / lo))
+    mix = np.empty((k, 4, cols))
+    mix[:, 1] = rng.uniform(-max_level, max_level, size=(k, cols))
+    is_sine = rng.random(size=(k, cols)) < sine_probability
+    mix[:, 2] = np.where(is_sine, rng.uniform(0.0, max_amplitude, size=(k, cols)), 0.0)
+    mix[:, 3] = rng.uniform(omega_range[0], omega_range[1], size=(k, cols))
+    lengths = rng.uniform(lo, hi, size=(k, cols))
+    mix[:, 0, 0] = 0.0
+    mix[:, 0, 1:] = np.cumsum(lengths[:, :-1], axis=1)
+    counts = np.count_nonzero(mix[:, 0] < horizon, axis=1).astype(np.int64)
+    return mix, counts
 
 
 REFERENCE_NAMES = ("step", "sine", "square", "random")

@@ -41,6 +41,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from segway_env import kernel
 from segway_env.env import SegwayEnv
 from segway_env.params import SegwayParams
 
@@ -326,8 +327,26 @@ class SegwayRigidEnv(SegwayEnv):
         """The pymunk world of a new episode, from ``self._plant`` and ``self._state`` (set by reset)."""
         return RigidSegway(self._plant, self._state, iterations=self.solver_iterations)
 
+    def _transition(self, force: float, push: float, r: float, rd: float, r1: float, rd1: float, z: FloatArray) -> None:
+        """One control period with pymunk instead of RK4 (overrides the base env's kernel hook).
+
+        The cost terms and the reward come from the kernel's :func:`~segway_env.kernel.step_row` on
+        the period's start (its RK4 result is discarded), the fall test and the observation are the
+        base env's, on the state pymunk reached.
+        """
+        x, v, th, w = self._state.tolist()
+        *_, c0, c1, c2, c3, c4, reward, _ = kernel.step_row(x, v, th, w, force, push, r, rd, self._rider_mass, self._c, self._p)
+        self._advance(force, push)
+        x, v, th, w = self._state.tolist()
+        finite = math.isfinite(x) and math.isfinite(v) and math.isfinite(th) and math.isfinite(w)
+        fell = (not finite) or abs(th) > self.fall_angle or abs(x) > self.track_limit
+        if not finite:
+            self._state = np.nan_to_num(self._state, nan=0.0, posinf=1e6, neginf=-1e6)
+        self._out[:7] = (c0, c1, c2, c3, c4, reward - self.fall_penalty if fell else reward, 1.0 if fell else 0.0)
+        kernel.observe_single(self._state, z, self.config.noise_std, r1, rd1, self._obs_high, self._obs)
+
     def _advance(self, force: float, push: float) -> None:
-        """Advance ``self._state`` by one control period with pymunk (overrides the base env's RK4 hook)."""
+        """Advance ``self._state`` by one control period with pymunk."""
         if self.world is None:
             raise RuntimeError("call reset() before step(): the pymunk world is built by reset")
         if self.world.rider_mass != self._plant.m:  # a MassStep took effect this period

@@ -4,8 +4,10 @@ SB3 trains PPO, SAC and friends on a :class:`stable_baselines3.common.vec_env.Ve
 ``DummyVecEnv`` of single envs, which steps them one by one in Python. :class:`SegwaySB3VecEnv`
 instead steps every row in one batch and speaks SB3's protocol: same-step autoreset, the last
 observation of a finished episode in ``info["terminal_observation"]`` and
-``info["TimeLimit.truncated"]`` for episodes cut by the time limit. The rows are exactly the
-episodes of ``gym.make(env_id)`` seeded ``seed + i`` (see :mod:`segway_env.vector`).
+``info["TimeLimit.truncated"]`` for episodes cut by the time limit. The rows are the episodes
+of :class:`~segway_env.vector.SegwayVectorEnv` with same-step autoreset; ``seed(s)`` seeds its
+one generator with ``s`` (see :mod:`segway_env.vector` for what that reproduces). Speed against
+``DummyVecEnv``: ``BENCHMARKS.md`` (PPO and SAC, 8 and 64 envs).
 
 This module imports stable-baselines3 at import time; ``import segway_env`` never imports it.
 
@@ -19,6 +21,7 @@ This module imports stable-baselines3 at import time; ``import segway_env`` neve
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -35,6 +38,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
         'segway_env.sb3 needs stable-baselines3; install it with: pip install "segway-gym[train]"'
     ) from exc
 
+from segway_env.config import EnvConfig
 from segway_env.vector import SegwayVectorEnv
 
 __all__ = ["SegwaySB3VecEnv"]
@@ -125,10 +129,19 @@ class SegwaySB3VecEnv(VecEnv):
 
     # ------------------------------------------------------------------ VecEnv API
     def reset(self) -> NDArray[np.float32]:
-        """Reset every row with the seeds of :meth:`seed` and the options of :meth:`set_options` (then forget them)."""
+        """Reset every row with the seed of :meth:`seed` and the options of :meth:`set_options` (then forget them).
+
+        SB3's ``seed(s)`` gives row ``i`` the seed ``s + i``; the rows share one generator, seeded ``s``.
+        """
         n = self.num_envs
         options = [dict(o) if o else None for o in self._options]
-        obs, info = self.venv.reset_rows(np.arange(n), list(self._seeds), options)
+        seeds = list(self._seeds)
+        if any(s is not None for s in seeds):
+            if seeds[0] is not None and seeds == [seeds[0] + i for i in range(n)]:
+                self.venv.seed_generator(seeds[0])
+            else:
+                self.venv.seed_generator([0 if s is None else s for s in seeds])
+        obs, info = self.venv.reset_rows(np.arange(n), options)
         self.last_info = info
         self.reset_infos = self._row_infos(info, np.arange(n))
         self._reset_seeds()
@@ -165,10 +178,19 @@ class SegwaySB3VecEnv(VecEnv):
         return [value for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        """Rows share one configuration: setting an attribute requires selecting every row."""
+        """Rows share one configuration: setting an attribute requires selecting every row.
+
+        The fields of :class:`~segway_env.config.EnvConfig` are frozen (the kernel's constants derive
+        from them): build a new adapter with the keyword instead.
+        """
         if len(list(self._get_indices(indices))) != self.num_envs:
             raise ValueError(
                 f"the rows of SegwaySB3VecEnv share one configuration; set_attr({attr_name!r}) must address all rows"
+            )
+        if attr_name in {f.name for f in dataclasses.fields(EnvConfig)}:
+            raise AttributeError(
+                f"the env configuration is frozen: set_attr({attr_name!r}) cannot change it; build "
+                f"SegwaySB3VecEnv(env_id, num_envs, {attr_name}=...) instead"
             )
         setattr(self.venv, attr_name, value)
 

@@ -147,13 +147,16 @@ def test_random_pushes_are_seeded() -> None:
     def pushes(seed: int) -> list[float]:
         env = gym.make("Segway-v0", pushes=RandomPushes(rate=5.0, force_range=(10.0, 20.0)))
         env.reset(seed=seed, options={"initial_state": [0.0] * 4})
-        return [env.step(np.zeros(1, dtype=np.float32))[4]["push"] for _ in range(100)]
+        first = [env.step(np.zeros(1, dtype=np.float32))[4]["push"] for _ in range(10)]
+        # the rider falls early: read the rest of the episode's seeded schedule (1000 periods) directly
+        schedule = env.unwrapped._push_schedule  # type: ignore[attr-defined]
+        return first + [schedule.force(0.01 * k) for k in range(10, 1000)]
 
     a, b = pushes(4), pushes(4)
     assert a == b
     # 5 pushes/s of 0.1 s: about half the periods carry a push; overlapping pushes add up.
     active = [p for p in a if p != 0.0]
-    assert 20 < len(active) < 80
+    assert 250 < len(active) < 550
     assert max(abs(p) for p in active) <= 60.0 and min(abs(p) for p in active) >= 0.0
     assert any(10.0 <= abs(p) <= 20.0 for p in active)
     assert a != pushes(5)

@@ -6,6 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from segway_env.config import MAX_POLE_DT, EnvConfig
 from segway_env import SegwayEnv, SegwayParams
 from segway_env.dynamics import rk4_step, segway_rhs
 
@@ -32,7 +33,9 @@ actions_st = st.lists(st.floats(min_value=-1e6, max_value=1e6, allow_nan=False),
 def test_env_outputs_are_always_finite(
     params: SegwayParams, state: tuple[float, float, float, float], actions: list[float], observe: str
 ) -> None:
-    env = SegwayEnv(params=params, rider_mass_range=None, observe=observe)  # type: ignore[arg-type]
+    # the control period must resolve the plant's unstable pole (EnvConfig refuses a longer one)
+    dt = min(0.01, 0.9 * MAX_POLE_DT / EnvConfig(params=params, dt=1e-6).unstable_pole)
+    env = SegwayEnv(params=params, rider_mass_range=None, observe=observe, dt=dt)
     obs, _ = env.reset(seed=0, options={"initial_state": list(state)})
     assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
     for a in actions:

@@ -118,7 +118,11 @@ def test_episode_draws_are_those_of_segway_v0(env_id: str) -> None:
         zero = np.zeros(1, dtype=np.float32)
         pushes_l = [lag.step(zero)[4]["push"] for _ in range(40)]
         pushes_o = [other.step(zero)[4]["push"] for _ in range(40)]
-        assert pushes_l == pushes_o and any(p != 0.0 for p in pushes_l)
+        assert pushes_l == pushes_o
+        # the rest of the seeded schedules (the riders may fall early): the same, and not empty
+        later_l = [lag.unwrapped._push_schedule.force(0.01 * k) for k in range(40, 1000)]  # type: ignore[attr-defined]
+        later_o = [other.unwrapped._push_schedule.force(0.01 * k) for k in range(40, 1000)]  # type: ignore[attr-defined]
+        assert later_l == later_o and any(p != 0.0 for p in later_l)
 
 
 def test_lqr_balances_for_the_whole_time_limit_on_rigid_body_physics() -> None:

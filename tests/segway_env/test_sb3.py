@@ -24,8 +24,8 @@ torch.set_num_threads(1)
 
 @pytest.mark.parametrize("env_id", ["Segway-v0", "SegwayMeasured-v0"])
 def test_adapter_matches_dummy_vec_env_exactly(env_id: str) -> None:
-    """Observations, rewards, dones, terminal observations and TimeLimit flags equal DummyVecEnv's."""
-    n = 4
+    """One row: observations, rewards, dones, terminal observations and TimeLimit flags equal DummyVecEnv's."""
+    n = 1
     adapter = SegwaySB3VecEnv(env_id, num_envs=n, max_episode_steps=60)
     dummy = DummyVecEnv([lambda: gym.make(env_id, max_episode_steps=60) for _ in range(n)])
     adapter.seed(5)
@@ -33,7 +33,7 @@ def test_adapter_matches_dummy_vec_env_exactly(env_id: str) -> None:
     assert np.array_equal(adapter.reset(), np.asarray(dummy.reset()))
     rng = np.random.default_rng(0)
     falls = truncations = 0
-    for _ in range(150):
+    for _ in range(600):
         actions = rng.uniform(-1.0, 1.0, size=(n, 1)).astype(np.float32)
         obs_a, rew_a, done_a, info_a = adapter.step(actions)
         obs_d, rew_d, done_d, info_d = dummy.step(actions)
@@ -49,6 +49,25 @@ def test_adapter_matches_dummy_vec_env_exactly(env_id: str) -> None:
             truncations += info_a[i]["TimeLimit.truncated"]
             falls += not info_a[i]["TimeLimit.truncated"]
     assert falls > 0 and truncations > 0
+
+
+def test_adapter_rows_are_the_vector_env_rows() -> None:
+    """Many rows: the adapter's observations, rewards and dones are SegwayVectorEnv's (same-step autoreset)."""
+    n = 6
+    adapter = SegwaySB3VecEnv("Segway-v0", num_envs=n, max_episode_steps=40)
+    vec = SegwayVectorEnv(n, autoreset_mode="SameStep", max_episode_steps=40, dt=0.01)
+    adapter.seed(7)
+    obs_v, _ = vec.reset(seed=7)
+    assert np.array_equal(adapter.reset(), obs_v)
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        actions = rng.uniform(-1.0, 1.0, size=(n, 1)).astype(np.float32)
+        obs_a, rew_a, done_a, info_a = adapter.step(actions)
+        obs_v, rew_v, term_v, trunc_v, info_v = vec.step(actions)
+        assert np.array_equal(obs_a, obs_v) and np.array_equal(rew_a, rew_v.astype(np.float32))
+        assert np.array_equal(done_a, term_v | trunc_v)
+        for i in np.flatnonzero(done_a):
+            assert np.array_equal(info_a[i]["terminal_observation"], info_v["final_obs"][i])
 
 
 def test_single_env_passes_sb3_check_env() -> None:
@@ -85,8 +104,8 @@ def test_adapter_errors_name_the_fix() -> None:
     venv = SegwaySB3VecEnv("Segway-v0", num_envs=2)
     with pytest.raises(ValueError, match="must address all rows"):
         venv.set_attr("max_force", 400.0, indices=[0])
-    venv.set_attr("max_force", 400.0)
-    assert venv.venv.max_force == 400.0
+    with pytest.raises(AttributeError, match=r"configuration is frozen.*SegwaySB3VecEnv\(env_id, num_envs, max_force=\.\.\.\)"):
+        venv.set_attr("max_force", 400.0)
 
 
 @pytest.mark.slow

@@ -1,4 +1,4 @@
-"""SegwayVectorEnv: bit-identical to a SyncVectorEnv of single envs, autoreset semantics, vector API, errors."""
+"""SegwayVectorEnv: one row is the single env bit for bit, every row replays in a single env, autoreset, API, errors."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from gymnasium.vector.utils import batch_space
 import segway_env
 from segway_env import MassStep, Push, RandomPushes, SegwayEnv
 from segway_env.dynamics import linearize
-from segway_env.vector import NOISE_CHUNK, SegwayVectorEnv
+from segway_env.vector import SegwayVectorEnv
 
 CONFIGS: dict[str, dict[str, Any]] = {
     "state": {"id": "Segway-v0"},
@@ -51,28 +51,107 @@ def _same(a: Any, b: Any, what: str, step: int) -> None:
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next", "same"])
 @pytest.mark.parametrize("name", list(CONFIGS))
-def test_rows_are_bit_identical_to_single_envs(name: str, mode: AutoresetMode) -> None:
-    """Row i == gym.make(id) seeded seed + i: every observation, reward, flag and info, exactly."""
-    n, seed = 4, 3 + len(name)
-    sync, vec = _pair(CONFIGS[name], n, mode, max_episode_steps=45)
+def test_one_row_is_the_single_env_bit_for_bit(name: str, mode: AutoresetMode) -> None:
+    """num_envs=1 seeded s == gym.make(id) seeded s: every observation, reward, flag and info, exactly."""
+    seed = 3 + len(name)
+    sync, vec = _pair(CONFIGS[name], 1, mode, max_episode_steps=45)
     _same(sync.reset(seed=seed), vec.reset(seed=seed), "reset", 0)
     rng = np.random.default_rng(seed)
     finished = 0
-    for t in range(1, 161):
-        if t == 70:  # an explicit reset mid-episode continues each row's generator (no seed)
+    for t in range(1, 241):
+        if t == 70:  # an explicit reset mid-episode continues the generator (no seed)
             _same(sync.reset(), vec.reset(), "reset()", t)
             continue
-        if t == 110:  # a partial reset with options
-            mask = np.array([True, False, True, False])
-            opts = {"reset_mask": mask, "rider_mass": 75.0}
+        if t == 110:  # a reset with options
+            opts = {"reset_mask": np.array([True]), "rider_mass": 75.0}
             _same(sync.reset(options=dict(opts)), vec.reset(options=dict(opts)), "reset_mask", t)
             continue
-        actions = rng.uniform(-0.4, 0.4, size=(n, 1)).astype(np.float32)
+        actions = rng.uniform(-0.4, 0.4, size=(1, 1)).astype(np.float32)
         out_sync, out_vec = sync.step(actions), vec.step(actions)
         for what, a, b in zip(("obs", "reward", "terminated", "truncated", "info"), out_sync, out_vec, strict=True):
             _same(a, b, what, t)
         finished += int(np.sum(out_sync[2] | out_sync[3]))
-    assert finished >= 8  # falls and truncations (45 steps) both happened, so autoresets were compared
+    assert finished >= 3  # falls and truncations (45 steps) both happened, so autoresets were compared
+
+
+#: Configurations whose rows replay exactly in a single env started from the row's episode:
+#: no observation noise and no random pushes, which the two envs draw from different streams.
+REPLAYABLE: dict[str, dict[str, Any]] = {
+    "state": CONFIGS["state"],
+    "measured-noiseless": {"id": "SegwayMeasured-v0", "sensor_noise_std": 0.0},
+    "delay-limit": {"id": "Segway-v0", "actuation_delay": 3, "force_limit": 200.0},
+    "mass-step-sine": CONFIGS["mass-step-sine"],
+    "fixed-pushes": CONFIGS["fixed-pushes"],
+}
+
+
+@pytest.mark.parametrize("name", list(REPLAYABLE))
+def test_every_row_replays_in_a_single_env(name: str) -> None:
+    """Row i of an 8-row env == a single env reset on row i's start (state, mass, reference), fed row i's actions."""
+    cfg = REPLAYABLE[name]
+    kwargs = {k: v for k, v in cfg.items() if k != "id"}
+    n = 8
+    vec = gym.make_vec(cfg["id"], num_envs=n, **kwargs)
+    obs_v, info_v = vec.reset(seed=11)
+    starts = [
+        {**vec.unwrapped.episode_start(i), "initial_state": info_v["state"][i]}  # type: ignore[attr-defined]
+        for i in range(n)
+    ]
+    singles = [gym.make(cfg["id"], **kwargs) for _ in range(n)]
+    alive = np.ones(n, dtype=np.bool_)
+    for i, env in enumerate(singles):
+        obs_s, info_s = env.reset(seed=0, options=starts[i])
+        assert np.array_equal(obs_s, obs_v[i]) and info_s["rider_mass"] == info_v["rider_mass"][i]
+    rng = np.random.default_rng(5)
+    for t in range(1, 400):
+        actions = rng.uniform(-0.5, 0.5, size=(n, 1)).astype(np.float32)
+        obs_v, rew_v, term_v, trunc_v, info_v = vec.step(actions)
+        for i in np.flatnonzero(alive):
+            obs_s, rew_s, term_s, trunc_s, info_s = singles[i].step(actions[i])
+            assert np.array_equal(obs_s, obs_v[i]) and rew_s == rew_v[i] and term_s == term_v[i], (i, t)
+            assert trunc_s == trunc_v[i] and np.array_equal(info_s["state"], info_v["state"][i])
+            assert info_s["cost"] == {k: info_v["cost"][k][i] for k in info_s["cost"]}
+            if term_s or trunc_s:
+                alive[i] = False
+        if not alive.any():
+            break
+    assert not alive.any()  # every row's first episode was compared to its end
+
+
+def test_a_run_is_reproducible_from_its_seed() -> None:
+    """Same seed and actions, same run; another seed, another run; a seed sequence seeds one generator."""
+    runs = []
+    for seed in (4, 4, 5, [4, 5]):
+        envs = SegwayVectorEnv(16, sensor_noise_std=0.01, pushes=RandomPushes(rate=5.0))
+        obs, _ = envs.reset(seed=seed)
+        rng = np.random.default_rng(0)
+        trace = [obs]
+        for _ in range(120):
+            trace.append(envs.step(rng.uniform(-1, 1, size=(16, 1)).astype(np.float32))[0])
+        runs.append(np.stack(trace))
+    assert np.array_equal(runs[0], runs[1])
+    assert not np.array_equal(runs[0], runs[2]) and not np.array_equal(runs[0], runs[3])
+
+
+def test_serial_and_parallel_kernels_agree_exactly() -> None:
+    """Above PARALLEL_ROWS the rows run on numba's threads; the numbers are those of the serial loop."""
+    import numba
+
+    from segway_env import kernel
+
+    results = []
+    for threads in (1, numba.config.NUMBA_NUM_THREADS):
+        numba.set_num_threads(threads)
+        try:
+            envs = SegwayVectorEnv(kernel.PARALLEL_ROWS + 3, reference="step")
+            envs.reset(seed=2)
+            rng = np.random.default_rng(1)
+            outs = [envs.step(rng.uniform(-1, 1, size=(envs.num_envs, 1)).astype(np.float32)) for _ in range(60)]
+            results.append(outs)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for a, b in zip(*results, strict=True):
+        assert data_equivalence(a, b, exact=True)
 
 
 def _lqr_gain() -> np.ndarray:  # type: ignore[type-arg]
@@ -88,9 +167,9 @@ def test_long_episode_without_time_limit_matches_the_unwrapped_env() -> None:
     k = _lqr_gain()
     kwargs: dict[str, Any] = {"rider_mass_range": None, "reference": "sine"}
     single = SegwayEnv(**kwargs)
-    vec = SegwayVectorEnv(2, max_episode_steps=None, **kwargs)
+    vec = SegwayVectorEnv(1, max_episode_steps=None, **kwargs)
     obs_s, _ = single.reset(seed=4)
-    obs_v, _ = vec.reset(seed=[4, 9])
+    obs_v, _ = vec.reset(seed=4)
     assert np.array_equal(obs_s, obs_v[0])
     for _ in range(1100):
         err = obs_v[:, :4].astype(np.float64)  # tracking error [x - r, ẋ - ṙ, θ, θ̇]
@@ -169,28 +248,6 @@ def test_vector_api_spaces_metadata_and_seeding(env_id: str) -> None:
     envs.close()
 
 
-def test_noise_look_ahead_survives_chunk_boundaries() -> None:
-    """Rows draw noise NOISE_CHUNK periods ahead; crossing chunks and rewinding at reset changes nothing."""
-    kwargs: dict[str, Any] = {"rider_mass_range": None, "reference": "step", "sensor_noise_std": 0.002}
-    single = gym.make("Segway-v0", **kwargs)
-    vec = gym.make_vec("Segway-v0", num_envs=1, **kwargs)
-    obs_s, _ = single.reset(seed=8)
-    obs_v, _ = vec.reset(seed=8)
-    k = _lqr_gain()
-    for t in range(NOISE_CHUNK + 40):
-        if t == NOISE_CHUNK + 10:
-            obs_s, _ = single.reset()
-            obs_v, _ = vec.reset()
-        else:
-            # LQR on the noisy state keeps the rider up for the whole test
-            err = obs_s[:4].astype(np.float64) - [obs_s[4], obs_s[5], 0.0, 0.0]
-            a = np.clip([-(err @ k)], -1.0, 1.0).astype(np.float32)
-            obs_s, *_ = single.step(a)
-            obs_v, *_ = vec.step(a[None, :])
-        assert np.array_equal(obs_s, obs_v[0]), t
-    assert abs(obs_s[2]) < 0.6  # still up: the comparison ran over a whole chunk and a rewind
-
-
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -198,7 +255,7 @@ def test_noise_look_ahead_survives_chunk_boundaries() -> None:
         ({"max_episode_steps": 0}, "max_episode_steps must be an integer >= 1 or None"),
         ({"autoreset_mode": AutoresetMode.DISABLED}, "autoreset_mode must be"),
         ({"autoreset_mode": "sometimes"}, "autoreset_mode must be"),
-        ({"render_mode": "rgb_array"}, "render_mode must be None"),
+        ({"render_mode": "human"}, "render_mode must be None or 'rgb_array'"),
         ({"dt": -0.01}, "dt must be a finite number > 0"),
         ({"observe": "everything"}, "observe must be 'state' or 'measured'"),
     ],
@@ -220,12 +277,12 @@ def test_bad_actions_seeds_and_masks_are_rejected() -> None:
     with pytest.raises(ValueError, match="first reset must reset every row"):
         envs.reset(options={"reset_mask": np.array([True, False, False])})
     envs.reset(seed=0)
-    with pytest.raises(ValueError, match=r"actions must have shape \(3, 1\)"):
+    with pytest.raises(ValueError, match=r"actions must be a real array of shape \(3, 1\)"):
         envs.step(np.zeros((2, 1), dtype=np.float32))
     with pytest.raises(ValueError, match=r"actions must be finite.*rows \[1\]"):
         envs.step(np.array([[0.0], [np.nan], [0.0]], dtype=np.float32))
-    with pytest.raises(ValueError, match="seed must be None, an int or a sequence of num_envs=3"):
-        envs.reset(seed=[1, 2])
+    with pytest.raises(TypeError, match="seed must be None, an int or a non-empty sequence of ints"):
+        envs.reset(seed=[1, None])
     with pytest.raises(ValueError, match="reset_mask"):
         envs.reset(options={"reset_mask": [True, False, True]})
     with pytest.raises(ValueError, match="at least one row"):
@@ -233,11 +290,11 @@ def test_bad_actions_seeds_and_masks_are_rejected() -> None:
     with pytest.raises(ValueError, match="unknown reset option"):
         envs.reset(options={"rider_weight": 80.0})
     with pytest.raises(ValueError, match="rows must not repeat a row"):
-        envs.reset_rows(np.array([0, 0]), [None, None], [None, None])
+        envs.reset_rows(np.array([0, 0]), [None, None])
     with pytest.raises(ValueError, match=r"row indices in \[0, 3\)"):
-        envs.reset_rows(np.array([3]), [None], [None])
-    with pytest.raises(ValueError, match="one seed and one options entry per row"):
-        envs.reset_rows(np.array([0, 1]), [None], [None, None])
+        envs.reset_rows(np.array([3]), [None])
+    with pytest.raises(ValueError, match="one options entry per row"):
+        envs.reset_rows(np.array([0, 1]), [None])
     # finite out-of-range actions are clipped, a (n,) action is accepted as (n, 1)
     _, _, _, _, info = envs.step(np.array([5.0, -5.0, 0.5], dtype=np.float32))
     assert info["force"].tolist() == [500.0, -500.0, 250.0]
