@@ -11,11 +11,12 @@ from collections.abc import Sequence
 from benchmarks.report import Results, render, write_atomic
 from benchmarks.suite import (
     machine_info,
+    measure_compile,
     measure_leaderboard,
-    measure_ppo,
     measure_single,
     measure_vector,
 )
+from benchmarks.training import measure_training
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -37,20 +38,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     def log(message: str) -> None:
         print(f"[{time.perf_counter() - start:6.1f} s] {message}", file=sys.stderr, flush=True)
 
+    log("kernel compile time (fresh processes)")
+    compile_s = measure_compile()
     if args.quick:
         log("single env (quick)")
         single = measure_single(steps=200, rounds=1)
         log("vector env (quick)")
         vector = measure_vector(sizes=(1, 8), env_steps=400, sync_env_steps=200, rounds=1)
-        log("PPO (quick)")
-        ppo = measure_ppo(num_envs=2, timesteps=512)
+        log("PPO and SAC (quick)")
+        training = measure_training(sizes=(2,), ppo_steps=256, sac_steps=128, rounds=1)
     else:
         log("single env")
         single = measure_single()
         log("vector env")
         vector = measure_vector()
-        log("PPO")
-        ppo = measure_ppo()
+        log("PPO and SAC")
+        training = measure_training()
     if args.no_leaderboard:
         from benchmarks.suite import LeaderboardResult
 
@@ -60,7 +63,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         board = measure_leaderboard(timeout_s=args.leaderboard_timeout)
     machine["load_end"] = _load()
     command = "python -m benchmarks" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip()
-    text = render(Results(machine, single, vector, ppo, board, command.strip(), time.perf_counter() - start))
+    text = render(
+        Results(machine, single, vector, training, compile_s, board, command.strip(), time.perf_counter() - start)
+    )
     print(text)
     write_atomic(args.output, text + "\n")
     log(f"wrote {args.output}")

@@ -13,11 +13,12 @@ from benchmarks.suite import (
     RK4_NAME,
     SCALAR_NAME,
     SINGLE_IDS,
+    VECTOR_NAMES,
     LeaderboardResult,
-    PPOResult,
     SingleResult,
     VectorResult,
 )
+from benchmarks.training import VEC_ENVS, TrainingResult
 
 __all__ = ["Results", "render", "write_atomic"]
 
@@ -34,7 +35,8 @@ class Results:
     machine: dict[str, Any]
     single: SingleResult
     vector: VectorResult
-    ppo: PPOResult | None
+    training: TrainingResult | None
+    compile_s: dict[str, float | None]
     leaderboard: LeaderboardResult
     command: str
     wall_s: float
@@ -87,57 +89,61 @@ def render(res: Results) -> str:
     for env_id in SINGLE_IDS:
         us = single[env_id]
         lines.append(f"| {env_id} | {us:.1f} | {us / cart:.2f} | {us / pend:.2f} |")
-    rk4_us, scalar_us = single[RK4_NAME], single[SCALAR_NAME]
+    scalar_us = single[SCALAR_NAME]
     for name in (RHS_NAME, RK4_NAME, SCALAR_NAME):
         lines.append(f"| *physics only:* `{name}` | {single[name]:.1f} | {single[name] / cart:.2f} | — |")
+    compile_s = ", ".join(f"{k}: {'n/a' if v is None else f'{v:.1f} s'}" for k, v in res.compile_s.items())
     lines += [
         "",
-        f"The single env integrates with `rk4_step_scalar` (the equations' one code on Python floats, "
-        f"bit-identical to the batched `rk4_step`): {scalar_us / single['Segway-v0']:.0%} of a `Segway-v0` "
-        "step; the rest is the action check, the cost terms, the observation and `info`, and the three "
-        "Gymnasium wrappers that `gym.make` adds to every env.",
+        f"The single env steps with the compiled kernel (`segway_env/kernel.py`): "
+        f"{scalar_us / single['Segway-v0']:.0%} of a `Segway-v0` step is the call of `step_row` (RK4, cost, "
+        "fall test); the rest is Python around it: the action check, the observation copy, `info`, and the "
+        "three Gymnasium wrappers that `gym.make` adds to every env. Kernel compile time, measured apart in "
+        f"fresh processes: {compile_s}.",
         "",
     ]
     v = res.vector
-    names = list(v.sps)
-    cp, seg_r, seg_l, sync, rk4 = names
+    cp, r1, q1, ra, qa, sync, alone = VECTOR_NAMES
     lines += [
-        f"## Vector env: env-steps per second (median of {v.rounds} rounds)",
+        f"## Vector env: env-steps per second (median of {v.rounds} rounds; numba threads: 1 and all = {v.threads})",
         "",
-        "| envs | CartPoleVectorEnv | SegwayVectorEnv, random actions | ratio | SegwayVectorEnv, LQR actions "
-        "| ratio | SyncVectorEnv of Segway-v0 | SegwayVectorEnv (random) / Sync | `rk4_step` alone | ratio |",
-        "|-----:|------------------:|-------------------------------:|------:|----------------------------:"
-        "|------:|---------------------------:|--------------------------------:|-----------------:|------:|",
+        "| envs | CartPoleVectorEnv | Segway random, 1 thread | ratio | Segway LQR, 1 thread | ratio "
+        f"| Segway random, {v.threads} threads | ratio | Segway LQR, {v.threads} threads | ratio "
+        "| SyncVectorEnv of Segway-v0 | step kernel alone | ratio |",
+        "|-----:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|",
     ]
     for n in v.sizes:
-        c, r, q, s, ceiling = v.sps[cp][n], v.sps[seg_r][n], v.sps[seg_l][n], v.sps[sync][n], v.sps[rk4][n]
-        lines.append(
-            f"| {n} | {_fmt_rate(c)} | {_fmt_rate(r)} | {_ratio(r, c)} | {_fmt_rate(q)} | {_ratio(q, c)} "
-            f"| {_fmt_rate(s)} | {_ratio(r, s)} | {_fmt_rate(ceiling)} | {_ratio(ceiling, c)} |"
-        )
+        c = v.sps[cp][n]
+        cells = [f"| {n} | {_fmt_rate(c)}"]
+        for name in (r1, q1, ra, qa):
+            cells.append(f"{_fmt_rate(v.sps[name][n])} | {_ratio(v.sps[name][n], c)}")
+        cells.append(_fmt_rate(v.sps[sync][n]))
+        cells.append(f"{_fmt_rate(v.sps[alone][n])} | {_ratio(v.sps[alone][n], c)} |")
+        lines.append(" | ".join(cells))
     lines += [
         "",
-        "Random actions make the rider fall within about 0.3 s, so that column is mostly episode starts "
-        "(each row draws its episode from its own generator, in Python, to stay bit-identical to the single "
-        "env); the LQR column keeps every rider up for the 10 s episode and measures stepping. "
-        "`rk4_step` alone is the physics of one batch step with nothing else (no env): the ceiling "
-        "of any env built on the shared `segway_rhs`; all ratios are to CartPoleVectorEnv.",
+        "Random actions make the rider fall within about 0.3 s, so that column has an episode start every "
+        "few dozen steps per row (drawn in batches from the env's one generator); the LQR column keeps every "
+        "rider up for the 10 s episode and measures stepping (its LQR policy, a matrix product in numpy, is "
+        "inside the timing). The step kernel alone is one compiled call on the batch with nothing around it "
+        "(one thread): what the physics, the cost and the observation cost. All ratios are to "
+        "CartPoleVectorEnv.",
         "",
     ]
-    if res.ppo is None:
+    if res.training is None:
         lines += ["## Training throughput", "", "n/a: stable-baselines3 is not installed.", ""]
     else:
-        p = res.ppo
-        base = p.sps["DummyVecEnv"]
+        t = res.training
         lines += [
-            f"## Training throughput: PPO, {p.num_envs} envs, {p.timesteps} steps, 1 torch thread (steps/s, "
-            "collection and updates)",
+            f"## Training throughput: steps/s of `learn` (collection and updates), 1 torch thread, median of "
+            f"{t.rounds} rounds (PPO {t.timesteps['PPO']} steps, SAC {t.timesteps['SAC']} steps)",
             "",
-            "| VecEnv | steps / s | ratio to DummyVecEnv |",
-            "|--------|----------:|---------------------:|",
+            "| algorithm | envs | DummyVecEnv | SegwaySB3VecEnv | ratio |",
+            "|-----------|-----:|------------:|----------------:|------:|",
         ]
-        for name, sps in p.sps.items():
-            lines.append(f"| {name} | {sps:.0f} | {sps / base:.2f} |")
+        for algo, n in dict.fromkeys((a, n) for a, n, _ in t.sps):
+            dummy, ours = (t.sps[(algo, n, kind)] for kind in VEC_ENVS)
+            lines.append(f"| {algo} | {n} | {dummy:.0f} | {ours:.0f} | {ours / dummy:.2f} |")
         lines.append("")
     lb = res.leaderboard
     wall = "n/a" if lb.wall_s is None else f"{lb.wall_s:.1f} s"
@@ -152,24 +158,24 @@ def render(res: Results) -> str:
     ]
     single_ratio = single["Segway-v0"] / cart
     big = max(v.sizes)
-    c_big, r_big, q_big, p_big = v.sps[cp][big], v.sps[seg_r][big], v.sps[seg_l][big], v.sps[rk4][big]
+    c_big = v.sps[cp][big]
+    best_r = max(v.sps[r1][big] or 0.0, v.sps[ra][big] or 0.0)
+    best_q = max(v.sps[q1][big] or 0.0, v.sps[qa][big] or 0.0)
     lines += [
         "## Targets",
         "",
         f"- Single step no slower than CartPole-v1 (ratio <= {SINGLE_TARGET}): measured {single_ratio:.2f}, "
         f"{_verdict(single_ratio <= SINGLE_TARGET)}.",
-        f"- Vector env at {big} envs at least as fast as CartPoleVectorEnv (ratio >= {VECTOR_TARGET}): "
-        f"measured {_ratio(r_big, c_big)} with random actions, {_ratio(q_big, c_big)} with LQR actions, "
-        f"{_verdict(max((r_big or 0.0), (q_big or 0.0)) / (c_big or 1.0) >= VECTOR_TARGET)}.",
+        f"- Vector env at {big} envs at least as fast as CartPoleVectorEnv (ratio >= {VECTOR_TARGET}, best thread "
+        f"count): measured {_ratio(best_r, c_big)} with random actions, {_ratio(best_q, c_big)} with LQR actions, "
+        f"{_verdict(min(best_r, best_q) / (c_big or 1.0) >= VECTOR_TARGET)}.",
         "",
-        "Why: CartPole integrates one explicit Euler step of two scalar equations; `Segway-v0` integrates "
-        "RK4: four evaluations of the equations (a sine, a cosine and the 2x2 mass-matrix solve each). "
-        f"On Python floats that physics alone takes {scalar_us:.1f} µs, {scalar_us / cart:.1f}x CartPole's "
-        f"whole step (with numpy on a 4-element state it took {rk4_us:.0f} µs: about a microsecond per "
-        f"array operation). In batch, `rk4_step` alone reaches {_ratio(p_big, c_big)} of CartPoleVectorEnv at "
-        f"{big} envs: float64 `sin`/`cos` cost a few ns per element, RK4 takes eight per row and step, "
-        "plus the mass-matrix algebra at every stage, against CartPole's one Euler step. No overhead "
-        "removed from the env can lift it above that ceiling.",
+        f"What is left: the step kernel alone reaches {_ratio(v.sps[alone][big], c_big)} of CartPoleVectorEnv at "
+        f"{big} envs on one thread. CartPole integrates one explicit Euler step (one `sin`, one `cos` per row, "
+        "vectorised by numpy); `Segway-v0` integrates RK4: four evaluations of the equations per row and step, "
+        "each with a libm `sin` and `cos` and the 2x2 mass-matrix solve (two divisions), plus the reference "
+        "of the next step. The per-step Python around the kernel (action check, batched draws of episode "
+        "starts, `info` arrays) is the difference between the kernel-alone and the env columns.",
         "",
     ]
     return "\n".join(lines)

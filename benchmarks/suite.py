@@ -1,4 +1,6 @@
-"""The measurements: single-env step time, vector-env throughput, PPO throughput, leaderboard wall time.
+"""The measurements: single-env step time, vector-env throughput, kernel compile time, leaderboard wall time.
+
+Training throughput (PPO, SAC) is :mod:`benchmarks.training`.
 
 Every function returns plain numbers; :mod:`benchmarks.report` turns them into the table.
 Actions are drawn from seeded generators before the clock starts; each figure is the median of
@@ -8,7 +10,6 @@ starts), which cancels most of the drift of a shared machine.
 
 from __future__ import annotations
 
-import functools
 import os
 import re
 import shutil
@@ -30,13 +31,12 @@ from segway_env.dynamics import linearize
 
 __all__ = [
     "LeaderboardResult",
-    "PPOResult",
     "SingleResult",
     "VectorResult",
     "lqr_gain",
     "machine_info",
+    "measure_compile",
     "measure_leaderboard",
-    "measure_ppo",
     "measure_single",
     "measure_vector",
 ]
@@ -126,16 +126,17 @@ def measure_single(steps: int = 4000, rounds: int = 5, seed: int = 0) -> SingleR
 
 #: Names of the physics-only contenders of :func:`measure_single`.
 RHS_NAME, RK4_NAME = "segway_rhs (one call)", "rk4_step (one state, numpy)"
-SCALAR_NAME = "rk4_step_scalar (one state, the single env's path)"
+SCALAR_NAME = "kernel.step_row (one state, compiled: the single env's physics and cost)"
 
 
 def _physics_runners(steps: int) -> dict[str, Callable[[], float]]:
-    from segway_env import SegwayParams
-    from segway_env.dynamics import rk4_step, rk4_step_scalar, segway_rhs
+    from segway_env import CostWeights, SegwayParams, kernel
+    from segway_env.dynamics import rk4_step, segway_rhs
 
     params = SegwayParams()
     x = np.array([0.1, 0.0, 0.05, 0.0])
-    x_list = x.tolist()
+    c = kernel.constants(0.01, 1, 500.0, 0.6, 5.0, 100.0, CostWeights())
+    p = np.array([params.M, params.m, params.b, params.l, params.I, params.g])
 
     def timed(fn: Callable[[], object]) -> Callable[[], float]:
         def run() -> float:
@@ -150,7 +151,7 @@ def _physics_runners(steps: int) -> dict[str, Callable[[], float]]:
     return {
         RHS_NAME: timed(lambda: segway_rhs(0.0, x, (10.0, 0.0), params)),
         RK4_NAME: timed(lambda: rk4_step(x, (10.0, 0.0), 0.01, params)),
-        SCALAR_NAME: timed(lambda: rk4_step_scalar(x_list, 10.0, 0.0, 0.01, params)),
+        SCALAR_NAME: timed(lambda: kernel.step_row(0.1, 0.0, 0.05, 0.0, 10.0, 0.0, 0.0, 0.0, 100.0, c, p)),
     }
 
 
@@ -162,6 +163,7 @@ class VectorResult:
     sizes: tuple[int, ...]
     sps: dict[str, dict[int, float | None]] = field(default_factory=dict)
     rounds: int = 3
+    threads: int = 1
 
 
 def _steps_for(num_envs: int, env_steps: int, least: int = 10) -> int:
@@ -190,6 +192,21 @@ def _replay_runner(envs: Any, actions: list[np.ndarray], steps: int) -> Callable
 
     run()
     return run
+
+
+def _threads(count: int, run: Callable[[], float]) -> Callable[[], float]:
+    """``run`` with numba's thread count set to ``count`` (and restored) around it."""
+    import numba
+
+    def timed() -> float:
+        before = numba.get_num_threads()
+        numba.set_num_threads(count)
+        try:
+            return run()
+        finally:
+            numba.set_num_threads(before)
+
+    return timed
 
 
 def _segway_vector_runner(num_envs: int, steps: int, seed: int, policy: str) -> Callable[[], float]:
@@ -227,23 +244,40 @@ def _sync_vector_runner(num_envs: int, steps: int, seed: int) -> Callable[[], fl
     return _replay_runner(envs, actions, steps)
 
 
-def _rk4_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
-    """Row-steps per second of the physics alone (RK4 on the batch, per-row masses): an upper bound."""
-    from segway_env.dynamics import rk4_step
+def _kernel_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
+    """Row-steps/s of the compiled step alone (one thread, no env around it): the physics' share."""
+    from segway_env import kernel
+    from segway_env.vector import SegwayVectorEnv
 
-    rng = np.random.default_rng(seed)
-    states = rng.uniform(-0.05, 0.05, size=(num_envs, 4))
-    inputs = np.zeros((num_envs, 2))
-    params = {"m": rng.uniform(60.0, 140.0, size=num_envs)}
+    env = SegwayVectorEnv(num_envs, reference="step")
+    env.reset(seed=seed)
+    t = env._tables  # the env's own arrays, so the kernel sees exactly what a step gives it
+    k, out, obs = env._k.copy(), np.empty((num_envs, 9)), env._obs.copy()
+    args = (np.zeros(num_envs), env._all, env._states.copy(), env._masses, np.zeros(num_envs), k, env._r_now.copy(),
+            env._rd_now.copy(), env._delay, 0, t.times, env._ref_index, t.r, t.rd, env._mixtures, env._counts,
+            env._no_noise, env.config.noise_std, env._obs_high, env._c, env._p, np.inf, out, obs)  # fmt: skip
 
     def run() -> float:
         start = time.perf_counter()
         for _ in range(steps):
-            rk4_step(states, inputs, 0.01, params)
+            k[:] = 0
+            kernel.step_rows_serial(*args)
         return num_envs * steps / (time.perf_counter() - start)
 
     run()
     return run
+
+
+#: The contenders of :func:`measure_vector`, in the report's column order.
+VECTOR_NAMES = (
+    "CartPoleVectorEnv",
+    "SegwayVectorEnv (random, 1 thread)",
+    "SegwayVectorEnv (LQR, 1 thread)",
+    "SegwayVectorEnv (random, all threads)",
+    "SegwayVectorEnv (LQR, all threads)",
+    "SyncVectorEnv Segway-v0",
+    "step kernel alone (1 thread)",
+)
 
 
 def measure_vector(
@@ -255,81 +289,52 @@ def measure_vector(
 ) -> VectorResult:
     """Env-steps/s of ``CartPoleVectorEnv``, ``SegwayVectorEnv`` (random and LQR actions), ``SyncVectorEnv``.
 
-    Also the row-steps/s of ``rk4_step`` alone on the same batch: what the physics allows.
+    ``SegwayVectorEnv`` runs with numba on one thread and on all of them (``NUMBA_NUM_THREADS``);
+    also the row-steps/s of the compiled step alone on the same batch (what the physics costs).
 
     ``env_steps`` (``sync_env_steps`` for the much slower ``SyncVectorEnv``) env-steps per round
     and contender, at least 30 batch steps. Random actions make a Segway rider fall within about
-    0.3 s, so that row is dominated by resets (drawn per row from its own generator); the LQR
-    row keeps every rider up for the whole 10 s episode.
+    0.3 s, so that row has an episode start every few dozen steps per row (batched draws); the
+    LQR row keeps every rider up for the whole 10 s episode.
     """
+    import numba
+
     for name, value in (("env_steps", env_steps), ("sync_env_steps", sync_env_steps), ("rounds", rounds)):
         _check_positive_int(name, value)
     sizes = tuple(_check_positive_int("sizes[i]", n) for n in sizes)
-    names = (
-        "CartPoleVectorEnv",
-        "SegwayVectorEnv (random)",
-        "SegwayVectorEnv (LQR)",
-        "SyncVectorEnv Segway-v0",
-        "rk4_step alone",
-    )
-    sps: dict[str, dict[int, float | None]] = {name: {} for name in names}
+    every = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+    sps: dict[str, dict[int, float | None]] = {name: {} for name in VECTOR_NAMES}
     for n in sizes:
         steps = _steps_for(n, env_steps, least=30)
+        cart, rand1, lqr1, rand_all, lqr_all, sync, alone = VECTOR_NAMES
         contenders = {
-            names[0]: _cartpole_vector_runner(n, steps, seed),
-            names[1]: _segway_vector_runner(n, steps, seed, "random"),
-            names[2]: _segway_vector_runner(n, steps, seed, "lqr"),
-            names[3]: _sync_vector_runner(n, _steps_for(n, sync_env_steps, least=1), seed),
-            names[4]: _rk4_runner(n, steps, seed),
+            cart: _cartpole_vector_runner(n, steps, seed),
+            rand1: _threads(1, _segway_vector_runner(n, steps, seed, "random")),
+            lqr1: _threads(1, _segway_vector_runner(n, steps, seed, "lqr")),
+            rand_all: _threads(every, _segway_vector_runner(n, steps, seed, "random")),
+            lqr_all: _threads(every, _segway_vector_runner(n, steps, seed, "lqr")),
+            sync: _sync_vector_runner(n, _steps_for(n, sync_env_steps, least=1), seed),
+            alone: _kernel_runner(n, steps, seed),
         }
         for name, rate in _median_of_rounds(rounds, contenders).items():
             sps[name][n] = rate
-    return VectorResult(sizes, sps, rounds)
+    return VectorResult(sizes, sps, rounds, threads=every)
 
 
-# ---------------------------------------------------------------------- PPO throughput
-@dataclass(frozen=True)
-class PPOResult:
-    """PPO training steps per second (collection and updates) on each VecEnv."""
+# ---------------------------------------------------------------------- compile time
+def measure_compile() -> dict[str, float | None]:
+    """Seconds to compile the kernel in a fresh process with an empty numba cache, then to load the cache.
 
-    sps: dict[str, float]
-    num_envs: int
-    timesteps: int
-
-
-def measure_ppo(num_envs: int = 8, timesteps: int = 4096, seed: int = 0) -> PPOResult | None:
-    """PPO ``learn(timesteps)`` on ``DummyVecEnv`` of ``gym.make("Segway-v0")`` vs :class:`SegwaySB3VecEnv`.
-
-    One torch thread, ``n_steps = 256`` per env, one epoch per update; both runs are identical
-    except for the VecEnv. Returns None when stable-baselines3 is not installed.
+    Both in subprocesses (``NUMBA_CACHE_DIR`` a temporary folder), so no other figure includes them.
     """
-    _check_positive_int("num_envs", num_envs)
-    _check_positive_int("timesteps", timesteps)
-    try:
-        import torch
-        from stable_baselines3 import PPO
-        from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
-
-        from segway_env.sb3 import SegwaySB3VecEnv
-    except ImportError:
-        return None
-    torch.set_num_threads(1)
-
-    def make(kind: str) -> VecEnv:
-        if kind == "DummyVecEnv":
-            return DummyVecEnv([lambda: gym.make("Segway-v0") for _ in range(num_envs)])
-        return SegwaySB3VecEnv("Segway-v0", num_envs=num_envs)
-
-    def run(kind: str) -> float:
-        model = PPO(
-            "MlpPolicy", make(kind), n_steps=256, batch_size=256, n_epochs=1, seed=seed, device="cpu", verbose=0
-        )
-        start = time.perf_counter()
-        model.learn(timesteps)
-        return timesteps / (time.perf_counter() - start)
-
-    contenders = {kind: functools.partial(run, kind) for kind in ("DummyVecEnv", "SegwaySB3VecEnv")}
-    return PPOResult(_median_of_rounds(2, contenders), num_envs, timesteps)
+    code = "import time; t = time.perf_counter(); from segway_env import kernel; kernel.warm_up(); print(time.perf_counter() - t)"
+    result: dict[str, float | None] = {}
+    with tempfile.TemporaryDirectory(prefix="segway-numba-") as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for name in ("compile (empty cache)", "load (cached)"):
+            proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=False)
+            result[name] = float(proc.stdout.split()[-1]) if proc.returncode == 0 and proc.stdout.split() else None
+    return result
 
 
 # ---------------------------------------------------------------------- leaderboard

@@ -68,7 +68,9 @@ def check_reference(reference: object) -> str | Reference:
         if reference not in REFERENCE_NAMES:
             close = difflib.get_close_matches(reference, REFERENCE_NAMES, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise ValueError(f"reference must be one of {REFERENCE_NAMES} or a Reference object, got {reference!r}{hint}")
+            raise ValueError(
+                f"reference must be one of {REFERENCE_NAMES} or a Reference object, got {reference!r}{hint}"
+            )
         return reference
     if not callable(reference):
         raise TypeError(f"reference must be a name or a callable t -> (r, r_dot), got {type(reference).__name__}")

@@ -63,8 +63,7 @@ example a per-row rider mass).
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -78,7 +77,6 @@ __all__ = [
     "energy",
     "linearize",
     "rk4_step",
-    "rk4_step_scalar",
     "segway_rhs",
 ]
 
@@ -138,8 +136,9 @@ def _accelerations(
     """``(ẍ, θ̈)``: the Euler–Lagrange equations solved for the accelerations (module docstring).
 
     The one place the equations of motion are written. Only ``+ − × ÷`` are used, so the same
-    code runs on floats (:func:`rk4_step_scalar`) and on arrays (:func:`segway_rhs`) and gives
-    the same IEEE results for the same inputs.
+    code runs on arrays (:func:`segway_rhs`, interpreted by numpy) and on floats (compiled by
+    numba in :mod:`segway_env.kernel`, the step of every env), with the same IEEE results for the
+    same inputs; ``sin θ`` and ``cos θ`` come in as arguments.
     """
     a11 = M + m
     a12 = m * length * cos
@@ -197,38 +196,6 @@ def rk4_step(x: ArrayLike, u: ArrayLike, dt: float, params: ParamsLike = None, s
         k4 = segway_rhs(0.0, s + h * k3, u, params)
         s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     return s
-
-
-def rk4_step_scalar(
-    state: Sequence[float], force: float, push: float, dt: float, params: SegwayParams, substeps: int = 1
-) -> tuple[float, float, float, float]:
-    """:func:`rk4_step` for one state in Python floats: the single env's fast path.
-
-    The same RK4 stages, in the same order of operations, on :func:`_accelerations` with
-    ``math.sin``/``math.cos``: the result is bit-identical to ``rk4_step(state, (force, push), ...)``
-    wherever ``math.sin`` and ``numpy.sin`` agree (tested), at a fraction of numpy's per-call cost.
-    """
-    M, m, b, length, inertia, g = params.M, params.m, params.b, params.l, params.I, params.g
-    x, v, th, w = (float(c) for c in state)
-    h = dt / substeps
-    hh, h6 = 0.5 * h, h / 6.0
-
-    def acc(v: float, th: float, w: float) -> tuple[float, float]:
-        return _accelerations(v, math.sin(th), math.cos(th), w, force, push, M, m, b, length, inertia, g)  # type: ignore[no-any-return]
-
-    for _ in range(substeps):
-        a1, b1 = acc(v, th, w)
-        v2, w2 = v + hh * a1, w + hh * b1
-        a2, b2 = acc(v2, th + hh * w, w2)
-        v3, w3 = v + hh * a2, w + hh * b2
-        a3, b3 = acc(v3, th + hh * w2, w3)
-        v4, w4 = v + h * a3, w + h * b3
-        a4, b4 = acc(v4, th + h * w3, w4)
-        x = x + h6 * (v + 2.0 * v2 + 2.0 * v3 + v4)
-        th = th + h6 * (w + 2.0 * w2 + 2.0 * w3 + w4)
-        v = v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        w = w + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-    return x, v, th, w
 
 
 def linearize(params: SegwayParams | None = None) -> tuple[FloatArray, FloatArray]:

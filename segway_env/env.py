@@ -337,7 +337,9 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
             self._renderer = SegwayRenderer(
                 self.render_mode, self.track_limit, self.params.l, self.metadata["render_fps"]
             )
-        frame: NDArray[np.uint8] | None = self._renderer.draw(self._state, float(self._ref_r[self._k]), self._rider_mass)
+        frame: NDArray[np.uint8] | None = self._renderer.draw(
+            self._state, float(self._ref_r[self._k]), self._rider_mass
+        )
         return frame
 
     def close(self) -> None:

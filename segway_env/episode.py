@@ -259,7 +259,6 @@ class ReferenceTables:
             self.r[j], self.rd[j] = evaluate_checked(ref, self.times, self.obs_bound)
 
 
-
 def time_grid(dt: float, n_steps: int) -> FloatArray:
     """Times ``t_0 .. t_{n_steps}`` in s with ``t_0 = 0`` and ``t_{k+1} = t_k + dt`` (float64 accumulation).
 

@@ -155,7 +155,7 @@ def mixture_at(mixtures: Any, i: int, count: int, t: float) -> tuple[float, floa
 @numba.njit(cache=True)
 def mixture_table(times: Any, mixture: Any, count: int) -> tuple[Any, Any]:
     """:func:`mixture_at` of ``mixture`` (4, S) on every time of ``times``: two float64 arrays."""
-    mixtures = mixture.reshape((1,) + mixture.shape)
+    mixtures = mixture.reshape((1, mixture.shape[0], mixture.shape[1]))
     r = np.empty(times.shape[0])
     rd = np.empty(times.shape[0])
     for j in range(times.shape[0]):
@@ -265,7 +265,9 @@ def step_single(
 @numba.njit(cache=True)
 def observe_single(s: Any, z: Any, noise_std: Any, r: float, rd: float, obs_high: Any, obs: Any) -> None:
     """:func:`write_obs` for the single env: state ``s`` (4,), noise ``z`` (d,), observation ``obs`` (d + 2,)."""
-    write_obs(s.reshape((1, 4)), 0, z.reshape((1, z.shape[0])), 0, noise_std, r, rd, obs_high, obs.reshape((1, obs.shape[0])))
+    write_obs(
+        s.reshape((1, 4)), 0, z.reshape((1, z.shape[0])), 0, noise_std, r, rd, obs_high, obs.reshape((1, obs.shape[0]))
+    )
 
 
 @numba.njit(cache=True)

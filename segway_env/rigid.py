@@ -335,7 +335,9 @@ class SegwayRigidEnv(SegwayEnv):
         base env's, on the state pymunk reached.
         """
         x, v, th, w = self._state.tolist()
-        *_, c0, c1, c2, c3, c4, reward, _ = kernel.step_row(x, v, th, w, force, push, r, rd, self._rider_mass, self._c, self._p)
+        *_, c0, c1, c2, c3, c4, reward, _ = kernel.step_row(
+            x, v, th, w, force, push, r, rd, self._rider_mass, self._c, self._p
+        )
         self._advance(force, push)
         x, v, th, w = self._state.tolist()
         finite = math.isfinite(x) and math.isfinite(v) and math.isfinite(th) and math.isfinite(w)

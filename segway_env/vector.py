@@ -277,7 +277,9 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             z = rng.normal(0.0, 1.0, size=(n, self._meas_dim))
         out = np.empty((n, 9))
         tables = self._tables
-        rows_kernel = kernel.step_rows if n >= kernel.PARALLEL_ROWS and numba.get_num_threads() > 1 else kernel.step_rows_serial
+        rows_kernel = (
+            kernel.step_rows if n >= kernel.PARALLEL_ROWS and numba.get_num_threads() > 1 else kernel.step_rows_serial
+        )
         rows_kernel(
             a, active, self._states, self._masses, push, self._k, self._r_now, self._rd_now, self._delay,
             self._delay_pos, tables.times, self._ref_index, tables.r, tables.rd, self._mixtures, self._counts, z,
@@ -326,7 +328,9 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             from segway_env.rendering import SegwayRenderer
 
             self._renderer = SegwayRenderer("rgb_array", self.track_limit, self.params.l, self.metadata["render_fps"])
-        frames = [self._renderer.draw(self._states[i], float(self._r_now[i]), float(self._masses[i])) for i in self._rows]
+        frames = [
+            self._renderer.draw(self._states[i], float(self._r_now[i]), float(self._masses[i])) for i in self._rows
+        ]
         return tuple(frames)
 
     def close_extras(self, **kwargs: Any) -> None:
@@ -495,13 +499,14 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
                 "push": spread(out[:, 8]),
             }
             cost = {key: spread(out[:, j]) for j, key in enumerate(_COST_KEYS)}
+        cost_info: dict[str, Any] = dict(cost)
         info: dict[str, Any] = {}
         for key, value in values.items():
             info[key] = value
             info[f"_{key}"] = mask
         for key in _COST_KEYS:
-            cost[f"_{key}"] = mask
-        info["cost"] = cost
+            cost_info[f"_{key}"] = mask
+        info["cost"] = cost_info
         info["_cost"] = mask
         return info
 

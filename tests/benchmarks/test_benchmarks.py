@@ -15,6 +15,7 @@ from benchmarks.suite import (
     RK4_NAME,
     SCALAR_NAME,
     SINGLE_IDS,
+    VECTOR_NAMES,
     lqr_gain,
     measure_leaderboard,
     measure_single,
@@ -29,7 +30,7 @@ def test_single_and_vector_measurements_cover_every_contender() -> None:
     )
     assert single.step_us[RK4_NAME] > single.step_us[RHS_NAME]  # RK4 calls segway_rhs four times
     vector = measure_vector(sizes=(1, 3), env_steps=30, sync_env_steps=30, rounds=1)
-    assert vector.sizes == (1, 3)
+    assert vector.sizes == (1, 3) and tuple(vector.sps) == VECTOR_NAMES and vector.threads >= 1
     for rates in vector.sps.values():
         assert set(rates) == {1, 3} and all(r is not None and r > 0 for r in rates.values())
 
@@ -74,6 +75,17 @@ def test_quick_run_writes_the_report_with_ratios(tmp_path: Path, capsys: pytest.
     assert main(["--quick", "--no-leaderboard", "--output", str(out)]) == 0
     text = out.read_text()
     assert text == capsys.readouterr().out
-    for needle in ("CartPole-v1", "Pendulum-v1", "CartPoleVectorEnv", "SyncVectorEnv", "DummyVecEnv", "## Targets"):
+    for needle in (
+        "CartPole-v1",
+        "Pendulum-v1",
+        "CartPoleVectorEnv",
+        "SyncVectorEnv",
+        "DummyVecEnv",
+        "| SAC | 2 |",
+        "| PPO | 2 |",
+        "compile (empty cache): ",
+        "numba threads: 1 and all",
+        "## Targets",
+    ):
         assert needle in text
     assert "ratio to CartPole-v1" in text and "skipped (--no-leaderboard)" in text

@@ -25,9 +25,13 @@ def test_envs_and_gym_make_take_the_same_config() -> None:
     assert SegwayEnv(config=cfg, max_force=200.0).config == EnvConfig(max_force=200.0, reference="step")
 
 
-@pytest.mark.parametrize("make", [SegwayEnv, lambda **kw: SegwayVectorEnv(2, **kw), lambda **kw: gym.make("Segway-v0", **kw)])
+@pytest.mark.parametrize(
+    "make", [SegwayEnv, lambda **kw: SegwayVectorEnv(2, **kw), lambda **kw: gym.make("Segway-v0", **kw)]
+)
 def test_unknown_keyword_names_the_closest_one(make: Any) -> None:
-    with pytest.raises(TypeError, match=r"unexpected keyword argument\(s\) \['rider_mas_range'\]; did you mean 'rider_mass_range'"):
+    with pytest.raises(
+        TypeError, match=r"unexpected keyword argument\(s\) \['rider_mas_range'\]; did you mean 'rider_mass_range'"
+    ):
         make(rider_mas_range=(60.0, 140.0))
 
 
@@ -43,13 +47,15 @@ def test_rider_mass_option_refuses_booleans_and_non_numbers(value: Any) -> None:
     env = gym.make("Segway-v0")
     with pytest.raises(TypeError, match=r"options\['rider_mass'\] must be a real number in kg \(e\.g\. 80\.0\), got"):
         env.reset(seed=0, options={"rider_mass": value})
-    with pytest.raises(ValueError, match=r"options\['rider_mass'\] must be a finite number > 0, got -5.0 kg"):
+    with pytest.raises(ValueError, match=r"options\[.rider_mass.\] must be a finite number > 0, got -5\.0 kg"):
         env.reset(seed=0, options={"rider_mass": -5})
 
 
 @pytest.mark.parametrize("value", ["80", 80.0, ("60", 140.0), (60.0,), {"low": 60.0}])
 def test_rider_mass_range_of_the_wrong_type_is_refused_at_construction(value: Any) -> None:
-    with pytest.raises(TypeError, match="rider_mass_range must be a MassRange, a \\(low, high\\) pair|rider_mass_range must be a real"):
+    with pytest.raises(
+        TypeError, match=r"rider_mass_range must be a MassRange, a \(low, high\) pair|rider_mass_range must be a real"
+    ):
         gym.make("Segway-v0", rider_mass_range=value)
 
 
@@ -62,7 +68,9 @@ def test_rider_mass_range_pairs_of_numpy_numbers_are_accepted() -> None:
 def test_dt_too_long_for_the_unstable_pole_is_refused() -> None:
     pole = EnvConfig().unstable_pole
     assert pole == pytest.approx(7.599, abs=1e-3)
-    with pytest.raises(ValueError, match=r"dt=1\.0 s is too long for this plant: its unstable pole p = 7\.6 rad/s.*dt <= 0\.0526 s"):
+    with pytest.raises(
+        ValueError, match=r"dt=1\.0 s is too long for this plant: its unstable pole p = 7\.6 rad/s.*dt <= 0\.0526 s"
+    ):
         gym.make("Segway-v0", dt=1.0)
     limit = MAX_POLE_DT / pole
     EnvConfig(dt=0.99 * limit)  # just inside: accepted

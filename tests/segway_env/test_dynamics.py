@@ -217,17 +217,3 @@ def test_energy_batch_and_scalar() -> None:
     assert isinstance(energy(states[0]), float)
     # At rest upright the energy is the potential m g l.
     assert energy(np.zeros(4)) == pytest.approx(100 * 9.8 * 1.7)
-
-
-def test_scalar_rk4_is_bit_identical_to_the_batched_one() -> None:
-    """The single env's float path and the vector env's array path integrate the same equations."""
-    from segway_env.dynamics import rk4_step_scalar
-
-    params = SegwayParams(m=87.3, b=0.4)
-    for _ in range(500):
-        s = RNG.normal(size=4) * [1.0, 2.0, 0.5, 3.0]
-        force, push = RNG.normal(scale=200.0, size=2)
-        for substeps in (1, 3):
-            batched = rk4_step(s, (force, push), 0.01, params, substeps)
-            scalar = rk4_step_scalar(s.tolist(), float(force), float(push), 0.01, params, substeps)
-            np.testing.assert_array_equal(np.array(scalar), batched)

@@ -24,10 +24,7 @@ def test_kernel_rk4_matches_segway_rhs_rk4(substeps: int) -> None:
     mapping = {"M": p.M, "m": masses, "b": p.b, "l": p.l, "I": p.I, "g": p.g}
     expected = rk4_step(states, np.stack([forces, pushes], axis=1), 0.01, mapping, substeps)
     got = np.array(
-        [
-            kernel.rk4_row(*states[i], forces[i], pushes[i], 0.01, substeps, masses[i], pvec)
-            for i in range(n)
-        ]
+        [kernel.rk4_row(*states[i], forces[i], pushes[i], 0.01, substeps, masses[i], pvec) for i in range(n)]
     )
     scale = np.maximum(1.0, np.abs(expected))
     assert np.max(np.abs(got - expected) / scale) < 1e-12
@@ -43,7 +40,7 @@ def test_step_row_cost_reward_and_fall_match_their_definitions() -> None:
     for _ in range(200):
         s = rng.uniform(-0.5, 0.5, size=4)
         force, r, rd = rng.uniform(-500, 500), rng.uniform(-1, 1), rng.uniform(-1, 1)
-        x, v, th, om, c0, c1, c2, c3, c4, reward, fell = kernel.step_row(*s, force, 0.0, r, rd, 90.0, c, pvec)
+        x, _v, th, _om, c0, c1, c2, c3, c4, reward, fell = kernel.step_row(*s, force, 0.0, r, rd, 90.0, c, pvec)
         terms = w.terms(s, r, rd, force / 500.0)
         assert [c0, c1, c2, c3, c4] == [float(terms[k]) for k in terms]
         expected_fell = abs(th) > 0.6 or abs(x) > 5.0

@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from segway_env.config import MAX_POLE_DT, EnvConfig
 from segway_env import SegwayEnv, SegwayParams
+from segway_env.config import MAX_POLE_DT, EnvConfig
 from segway_env.dynamics import rk4_step, segway_rhs
 
 positive = st.floats(min_value=0.1, max_value=500.0, allow_nan=False)

@@ -104,7 +104,9 @@ def test_adapter_errors_name_the_fix() -> None:
     venv = SegwaySB3VecEnv("Segway-v0", num_envs=2)
     with pytest.raises(ValueError, match="must address all rows"):
         venv.set_attr("max_force", 400.0, indices=[0])
-    with pytest.raises(AttributeError, match=r"configuration is frozen.*SegwaySB3VecEnv\(env_id, num_envs, max_force=\.\.\.\)"):
+    with pytest.raises(
+        AttributeError, match=r"configuration is frozen.*SegwaySB3VecEnv\(env_id, num_envs, max_force=\.\.\.\)"
+    ):
         venv.set_attr("max_force", 400.0)
 
 
