@@ -141,25 +141,13 @@ class MixtureReference:
         object.__setattr__(self, "_starts", np.asarray(self.starts, dtype=np.float64))
 
     @classmethod
-    def sample(
-        cls,
-        rng: np.random.Generator,
-        horizon: float = 10.0,
-        max_level: float = 1.5,
-        max_amplitude: float = 0.75,
-        omega_range: tuple[float, float] = (0.2, 2.0),
-        segment_range: tuple[float, float] = (2.0, 5.0),
-        sine_probability: float = 0.5,
-    ) -> MixtureReference:
-        """Draw a mixture over ``[0, horizon]`` s from ``rng``: every draw comes from ``rng``.
+    def sample(cls, rng: np.random.Generator, horizon: float = 10.0, **distribution: Any) -> MixtureReference:
+        """Draw a mixture over ``[0, horizon]`` s from ``rng``: :func:`sample_mixtures` with ``k = 1``.
 
-        Levels are uniform in ±``max_level`` m; a segment is a sinusoid with probability
-        ``sine_probability``, with amplitude uniform in ``[0, max_amplitude]`` m and ``omega``
-        uniform in ``omega_range`` rad/s; segment lengths are uniform in ``segment_range`` s.
+        ``distribution``: the keywords of :func:`sample_mixtures` (``max_level``, ``max_amplitude``,
+        ``omega_range``, ``segment_range``, ``sine_probability``).
         """
-        mix, counts = sample_mixtures(
-            rng, 1, horizon, max_level, max_amplitude, omega_range, segment_range, sine_probability
-        )
+        mix, counts = sample_mixtures(rng, 1, horizon, **distribution)
         return cls.from_array(mix[0], int(counts[0]))
 
     @classmethod
@@ -193,7 +181,11 @@ def sample_mixtures(
     segment_range: tuple[float, float] = (2.0, 5.0),
     sine_probability: float = 0.5,
 ) -> tuple[FloatArray, NDArray[np.int64]]:
-    """Draw ``k`` mixtures in one batch (the distribution of :meth:`MixtureReference.sample`).
+    """Draw ``k`` mixtures in one batch from ``rng``: every draw comes from ``rng``.
+
+    Levels are uniform in ±``max_level`` m; a segment is a sinusoid with probability
+    ``sine_probability``, with amplitude uniform in ``[0, max_amplitude]`` m and ``omega``
+    uniform in ``omega_range`` rad/s; segment lengths are uniform in ``segment_range`` s.
 
     Returns ``mix`` of shape ``(k, 4, S)`` (rows ``starts, levels, amplitudes, omegas``, with
     ``S = ceil(horizon / segment_range[0])`` columns, enough for any draw) and ``counts`` (k,):

@@ -131,17 +131,16 @@ class SegwaySB3VecEnv(VecEnv):
     def reset(self) -> NDArray[np.float32]:
         """Reset every row with the seed of :meth:`seed` and the options of :meth:`set_options` (then forget them).
 
-        SB3's ``seed(s)`` gives row ``i`` the seed ``s + i``; the rows share one generator, seeded ``s``.
+        SB3's ``seed(s)`` gives row ``i`` the seed ``s + i``: here the rows share one generator,
+        seeded ``s`` (batched episode starts); seeds set otherwise go to the rows one by one.
         """
         n = self.num_envs
         options = [dict(o) if o else None for o in self._options]
         seeds = list(self._seeds)
-        if any(s is not None for s in seeds):
-            if seeds[0] is not None and seeds == [seeds[0] + i for i in range(n)]:
-                self.venv.seed_generator(seeds[0])
-            else:
-                self.venv.seed_generator([0 if s is None else s for s in seeds])
-        obs, info = self.venv.reset_rows(np.arange(n), options)
+        if seeds[0] is not None and seeds == [seeds[0] + i for i in range(n)]:
+            self.venv.seed_generator(seeds[0])  # SB3's seed(s): the shared generator, batched draws
+            seeds = [None] * n
+        obs, info = self.venv.reset_rows(np.arange(n), seeds, options)
         self.last_info = info
         self.reset_infos = self._row_infos(info, np.arange(n))
         self._reset_seeds()

@@ -38,7 +38,7 @@ per distinct reference on the time grid (:class:`~segway_env.episode.ReferenceTa
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numba
 import numpy as np
@@ -51,7 +51,8 @@ from numpy.typing import NDArray
 from segway_env import kernel
 from segway_env.config import ConfigView, EnvConfig
 from segway_env.disturbances import PushSchedule, RandomPushes
-from segway_env.episode import ReferenceTables, check_options, draw_starts, fixed_push_table
+from segway_env.episode import ReferenceTables, Starts, check_options, draw_starts, fixed_push_table
+from segway_env.vector_info import COST_KEYS, add_final, vector_info
 
 __all__ = ["SegwayVectorEnv"]
 
@@ -61,7 +62,6 @@ ObsArray = NDArray[np.float32]
 
 #: Steps of the time grid when there is no ``max_episode_steps``; it doubles on demand.
 _GRID_STEPS = 1024
-_COST_KEYS = ("position", "velocity", "tilt", "tilt_rate", "effort")
 
 
 def _count_or_none(name: str, value: object) -> int | None:
@@ -163,7 +163,8 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         steps = self.max_episode_steps if self.max_episode_steps is not None else _GRID_STEPS
         self._tables = ReferenceTables(self.dt, steps, 2 * self.track_limit)
         self._push_table = self._fixed_pushes()
-        self._rng: np.random.Generator | None = None
+        self._rng: np.random.Generator | None = None  # the shared generator
+        self._own: list[np.random.Generator | None] = [None] * n  # rows reset with a seed of their own
         self._states = np.zeros((n, 4))
         self._k = np.zeros(n, dtype=np.int64)
         self._masses = np.full(n, p.m)
@@ -187,20 +188,32 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(
-        self, *, seed: int | Sequence[int] | None = None, options: dict[str, Any] | None = None
+        self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsArray, dict[str, Any]]:
         """Reset the sub-environments.
 
-        ``seed``: None (carry on with the generator, or fresh entropy the first time), an int
-        (seeds the one generator as the single env's ``reset(seed=...)`` does) or a sequence of
-        ints (one generator from their ``SeedSequence``). ``options`` are those of
+        ``seed``: None (carry on with the generators, or fresh entropy the first time), an int
+        (seeds the shared generator as the single env's ``reset(seed=...)`` does; every row draws
+        from it) or a sequence of ``num_envs`` ints or Nones (Gymnasium's per-env seeds: row ``i``
+        then owns a generator seeded ``seed[i]`` and is the single env reset with that seed, bit for
+        bit, at the price of per-row draws). ``options`` are those of
         :meth:`segway_env.SegwayEnv.reset`, applied to every reset row, plus ``reset_mask`` (bool
         array ``(num_envs,)``) to reset only some rows.
         """
-        self._seed(seed)
+        n = self.num_envs
+        seeds: list[int | None] = [None] * n
+        if isinstance(seed, Sequence):
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(
+                    f"seed must be None, an int or a sequence of num_envs={n} ints or Nones, got length {len(seeds)}"
+                )
+        else:
+            self._seed(seed)
+            if seed is not None:
+                self._own = [None] * n
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
-        n = self.num_envs
         if mask is None:
             rows = self._rows
         else:
@@ -212,20 +225,32 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             rows = np.flatnonzero(mask)
             if len(rows) == 0:
                 raise ValueError("options['reset_mask'] must select at least one row")
-        return self.reset_rows(rows, [options or None] * len(rows))
+        return self.reset_rows(rows, [seeds[i] for i in rows], [options or None] * len(rows))
 
     def reset_rows(
-        self, rows: NDArray[np.int64], options: Sequence[Mapping[str, Any] | None]
+        self,
+        rows: NDArray[np.int64],
+        seeds: Sequence[int | None],
+        options: Sequence[Mapping[str, Any] | None],
     ) -> tuple[ObsArray, dict[str, Any]]:
-        """Reset ``rows`` with one options mapping per row (what SB3's ``VecEnv`` needs); seed with :meth:`reset`.
+        """Reset ``rows`` with one seed and one options mapping per row (what SB3 and the evaluator need).
 
-        Returns the observations of every row and the ``info`` of the reset rows (masks elsewhere False).
+        A row given an int seed owns a generator seeded with it from then on (the single env reset
+        with that seed, bit for bit); a row given None keeps its own generator if it has one, else
+        draws from the shared one. Returns the observations of every row and the ``info`` of the
+        reset rows (masks elsewhere False).
         """
         rows = np.asarray(rows, dtype=np.int64)
         if rows.ndim != 1 or len(rows) == 0 or rows.min() < 0 or rows.max() >= self.num_envs:
             raise ValueError(f"rows must be a non-empty 1-D array of row indices in [0, {self.num_envs}), got {rows!r}")
-        if len(options) != len(rows):
-            raise ValueError(f"reset_rows needs one options entry per row, got {len(rows)} rows and {len(options)}")
+        if len(seeds) != len(rows) or len(options) != len(rows):
+            raise ValueError(
+                f"reset_rows needs one seed and one options entry per row, got {len(rows)} rows, "
+                f"{len(seeds)} seeds and {len(options)} options"
+            )
+        for seed in seeds:
+            if seed is not None and (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))):
+                raise TypeError(f"each seed must be an int or None, got {seed!r}")
         if len(np.unique(rows)) != len(rows):
             raise ValueError(f"rows must not repeat a row, got {rows.tolist()}")
         if not self._started and len(rows) != self.num_envs:
@@ -233,6 +258,9 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         parsed = [check_options(self.config, o) for o in options]
         if self._rng is None:
             self._seed(None)
+        for i, seed in zip(rows.tolist(), seeds, strict=True):
+            if seed is not None:
+                self._own[i], _ = seeding.np_random(int(seed))
         self._start(rows, parsed)
         self._started = True
         self._autoreset[rows] = False
@@ -267,14 +295,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
                 self._mass_stepped |= steps_now
                 self._masses[steps_now] += self.mass_step.delta
         push = self._pushes(active)
-        rng = self._generator()
-        if not self._noisy:
-            z = self._no_noise
-        elif any_reset:
-            z = np.zeros((n, self._meas_dim))
-            z[active] = rng.normal(0.0, 1.0, size=(int(active.sum()), self._meas_dim))
-        else:
-            z = rng.normal(0.0, 1.0, size=(n, self._meas_dim))
+        z = self._step_noise(active, any_reset)
         out = np.empty((n, 9))
         tables = self._tables
         rows_kernel = (
@@ -289,7 +310,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             self._delay_pos = (self._delay_pos + 1) % self.actuation_delay
         out[:, 8] = push
         reward = out[:, 5].copy()
-        terminated = self._fell(out)
+        terminated: BoolArray = out[:, 6] != 0.0
         if self.max_episode_steps is not None:
             truncated = self._k >= self.max_episode_steps
         else:
@@ -311,7 +332,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             self._reset_cost(rr, out)
         info = self._info(self._rows, out)
         if final is not None:
-            self._add_final(info, final)
+            add_final(info, final["rows"], final["obs"], final["info"], self.num_envs)
             self._autoreset[:] = False
         else:
             self._autoreset = done
@@ -361,23 +382,22 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         return {"rider_mass": float(self._masses[row]), "reference": reference}
 
     # ------------------------------------------------------------------ internals
-    def seed_generator(self, seed: int | Sequence[int]) -> None:
-        """Seed the generator as :meth:`reset` does, without resetting (the next reset draws from it)."""
+    def seed_generator(self, seed: int) -> None:
+        """Seed the shared generator as ``reset(seed=...)`` does, without resetting (the next reset draws from it)."""
         if seed is None:
-            raise TypeError("seed_generator needs an int or a sequence of ints, got None")
+            raise TypeError("seed_generator needs an int, got None")
         self._seed(seed)
+        self._own = [None] * self.num_envs
 
-    def _seed(self, seed: int | Sequence[int] | None) -> None:
+    def _seed(self, seed: int | None) -> None:
         if seed is None:
             if self._rng is None:
                 self._rng, _ = seeding.np_random(None)
             return
         if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
             self._rng, _ = seeding.np_random(int(seed))
-        elif isinstance(seed, Sequence) and seed and all(isinstance(s, (int, np.integer)) for s in seed):
-            self._rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(s) for s in seed])))
         else:
-            raise TypeError(f"seed must be None, an int or a non-empty sequence of ints, got {seed!r}")
+            raise TypeError(f"seed must be None, an int or a sequence of num_envs ints or Nones, got {seed!r}")
 
     def _generator(self) -> np.random.Generator:
         if self._rng is None:  # pragma: no cover - set by reset
@@ -385,8 +405,26 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         return self._rng
 
     def _start(self, rows: NDArray[np.int64], options: list[dict[str, Any]]) -> None:
-        """Draw and install new episodes on ``rows``; write their reset observations."""
-        start = draw_starts(self.config, self._generator(), options)
+        """Draw and install new episodes on ``rows``; write their reset observations.
+
+        Rows of the shared generator draw in one batch (starts, then their reset noise); a row with
+        its own generator draws alone, as the single env does (its start, then its reset noise).
+        """
+        shared = [j for j, i in enumerate(rows.tolist()) if self._own[i] is None]
+        if shared:
+            rng = self._generator()
+            sub = rows[shared] if len(shared) < len(rows) else rows
+            self._install(sub, draw_starts(self.config, rng, [options[j] for j in shared]))
+            self._observe_reset(sub, rng)
+        if len(shared) < len(rows):
+            for j, i in enumerate(rows.tolist()):
+                own = self._own[i]
+                if own is not None:
+                    one = rows[j : j + 1]
+                    self._install(one, draw_starts(self.config, own, [options[j]]))
+                    self._observe_reset(one, own)
+
+    def _install(self, rows: NDArray[np.int64], start: Starts) -> None:
         self._states[rows] = start.states
         self._masses[rows] = start.masses
         self._k[rows] = 0
@@ -415,25 +453,36 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             rows, self._k, tables.times, self._ref_index, tables.r, tables.rd, self._mixtures, self._counts,
             self._r_now, self._rd_now,
         )  # fmt: skip
-        if self._noisy:
-            z = self._generator().normal(0.0, 1.0, size=(len(rows), self._meas_dim))
-        else:
-            z = self._no_noise[: len(rows)]
+
+    def _observe_reset(self, rows: NDArray[np.int64], rng: np.random.Generator) -> None:
+        z = rng.normal(0.0, 1.0, size=(len(rows), self._meas_dim)) if self._noisy else self._no_noise[: len(rows)]
         kernel.observe_rows(
             rows, self._states, z, self.config.noise_std, self._r_now, self._rd_now, self._obs_high, self._obs,
         )  # fmt: skip
 
+    def _step_noise(self, active: BoolArray, any_reset: bool) -> FloatArray:
+        """The observation noise of the stepping rows (shared generator in one draw, own ones row by row)."""
+        if not self._noisy:
+            return self._no_noise
+        n, d = self.num_envs, self._meas_dim
+        owned = np.array([g is not None for g in self._own], dtype=np.bool_) if any(self._own) else None
+        if owned is None and not any_reset:
+            return self._generator().normal(0.0, 1.0, size=(n, d))
+        z = np.zeros((n, d))
+        shared = active if owned is None else active & ~owned
+        if shared.any():
+            z[shared] = self._generator().normal(0.0, 1.0, size=(int(shared.sum()), d))
+        if owned is not None:
+            for i in np.flatnonzero(active & owned).tolist():
+                z[i] = cast(np.random.Generator, self._own[i]).normal(0.0, 1.0, size=d)
+        return z
+
     def _reset_cost(self, rows: NDArray[np.int64], out: FloatArray) -> None:
         """Cost terms of the reset states of ``rows`` (action 0) into ``out[rows, :5]``; nothing applied."""
         cost = self.weights.terms(self._states[rows], self._r_now[rows], self._rd_now[rows], 0.0)
-        for j, key in enumerate(_COST_KEYS):
+        for j, key in enumerate(COST_KEYS):
             out[rows, j] = cost[key]
         out[rows, 5:] = 0.0
-
-    @staticmethod
-    def _fell(out: FloatArray) -> BoolArray:
-        fell: BoolArray = out[:, 6] != 0.0
-        return fell
 
     def _pushes(self, active: BoolArray) -> FloatArray:
         if self.pushes is None:
@@ -462,64 +511,15 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         self._push_table = self._fixed_pushes()
 
     def _info(self, rows: NDArray[np.int64], out: FloatArray) -> dict[str, Any]:
-        """Vector ``info`` (Gymnasium's layout: full-length arrays and ``_key`` masks) for ``rows``.
-
-        ``out`` holds the kernel's per-row numbers: cost terms in columns 0-4, force in 7, push in 8.
-        """
-        n = self.num_envs
-        if len(rows) == n:
-            mask = self._all
-            values = {
-                "time": self._tables.times[self._k],
-                "rider_mass": self._masses.copy(),
-                "reference": self._r_now.copy(),
-                "reference_rate": self._rd_now.copy(),
-                "state": self._states.copy(),
-                "force": out[:, 7].copy(),
-                "push": out[:, 8].copy(),
-            }
-            cost = {key: out[:, j].copy() for j, key in enumerate(_COST_KEYS)}
-        else:
-            mask = np.zeros(n, dtype=np.bool_)
-            mask[rows] = True
-            mask.setflags(write=False)
-
-            def spread(source: FloatArray) -> FloatArray:
-                full = np.zeros(source.shape)
-                full[rows] = source[rows]
-                return full
-
-            values = {
-                "time": spread(self._tables.times[self._k]),
-                "rider_mass": spread(self._masses),
-                "reference": spread(self._r_now),
-                "reference_rate": spread(self._rd_now),
-                "state": spread(self._states),
-                "force": spread(out[:, 7]),
-                "push": spread(out[:, 8]),
-            }
-            cost = {key: spread(out[:, j]) for j, key in enumerate(_COST_KEYS)}
-        cost_info: dict[str, Any] = dict(cost)
-        info: dict[str, Any] = {}
-        for key, value in values.items():
-            info[key] = value
-            info[f"_{key}"] = mask
-        for key in _COST_KEYS:
-            cost_info[f"_{key}"] = mask
-        info["cost"] = cost_info
-        info["_cost"] = mask
-        return info
-
-    def _add_final(self, info: dict[str, Any], final: dict[str, Any]) -> None:
-        """``final_obs`` / ``final_info`` of the rows done this step (Gymnasium's SAME_STEP layout)."""
-        n = self.num_envs
-        rows = final["rows"]
-        mask = np.zeros(n, dtype=np.bool_)
-        mask[rows] = True
-        final_obs = np.full(n, None, dtype=object)
-        for j, i in enumerate(rows.tolist()):
-            final_obs[i] = final["obs"][j]
-        info["final_obs"] = final_obs
-        info["_final_obs"] = mask
-        info["final_info"] = final["info"]
-        info["_final_info"] = mask.copy()
+        """Vector ``info`` of ``rows`` from the current arrays and the kernel's per-row numbers ``out``."""
+        columns = {
+            "time": self._tables.times[self._k],
+            "rider_mass": self._masses,
+            "reference": self._r_now,
+            "reference_rate": self._rd_now,
+            "state": self._states,
+            "force": out[:, 7],
+            "push": out[:, 8],
+        }
+        cost = {key: out[:, j] for j, key in enumerate(COST_KEYS)}
+        return vector_info(rows, self.num_envs, self._all, columns, cost)

@@ -74,6 +74,32 @@ def test_one_row_is_the_single_env_bit_for_bit(name: str, mode: AutoresetMode) -
     assert finished >= 3  # falls and truncations (45 steps) both happened, so autoresets were compared
 
 
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP], ids=["next", "same"])
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_rows_seeded_one_by_one_are_the_single_envs(name: str, mode: AutoresetMode) -> None:
+    """reset(seed=[s0, s1, ...]) (Gymnasium's per-env seeds): row i == gym.make(id) seeded s_i, exactly."""
+    n, seed = 4, 3 + len(name)
+    sync, vec = _pair(CONFIGS[name], n, mode, max_episode_steps=45)
+    seeds = [seed + 10 * i for i in range(n)]
+    _same(sync.reset(seed=seeds), vec.reset(seed=seeds), "reset", 0)
+    rng = np.random.default_rng(seed)
+    finished = 0
+    for t in range(1, 161):
+        if t == 70:  # an explicit reset mid-episode continues each row's own generator
+            _same(sync.reset(), vec.reset(), "reset()", t)
+            continue
+        if t == 110:  # a partial reset with options
+            opts = {"reset_mask": np.array([True, False, True, False]), "rider_mass": 75.0}
+            _same(sync.reset(options=dict(opts)), vec.reset(options=dict(opts)), "reset_mask", t)
+            continue
+        actions = rng.uniform(-0.4, 0.4, size=(n, 1)).astype(np.float32)
+        out_sync, out_vec = sync.step(actions), vec.step(actions)
+        for what, a, b in zip(("obs", "reward", "terminated", "truncated", "info"), out_sync, out_vec, strict=True):
+            _same(a, b, what, t)
+        finished += int(np.sum(out_sync[2] | out_sync[3]))
+    assert finished >= 8
+
+
 #: Configurations whose rows replay exactly in a single env started from the row's episode:
 #: no observation noise and no random pushes, which the two envs draw from different streams.
 REPLAYABLE: dict[str, dict[str, Any]] = {
@@ -119,9 +145,9 @@ def test_every_row_replays_in_a_single_env(name: str) -> None:
 
 
 def test_a_run_is_reproducible_from_its_seed() -> None:
-    """Same seed and actions, same run; another seed, another run; a seed sequence seeds one generator."""
+    """Same seed and actions, same run; another seed, another run; per-row seeds are another run again."""
     runs = []
-    for seed in (4, 4, 5, [4, 5]):
+    for seed in (4, 4, 5, list(range(4, 20))):
         envs = SegwayVectorEnv(16, sensor_noise_std=0.01, pushes=RandomPushes(rate=5.0))
         obs, _ = envs.reset(seed=seed)
         rng = np.random.default_rng(0)
@@ -281,8 +307,10 @@ def test_bad_actions_seeds_and_masks_are_rejected() -> None:
         envs.step(np.zeros((2, 1), dtype=np.float32))
     with pytest.raises(ValueError, match=r"actions must be finite.*rows \[1\]"):
         envs.step(np.array([[0.0], [np.nan], [0.0]], dtype=np.float32))
-    with pytest.raises(TypeError, match="seed must be None, an int or a non-empty sequence of ints"):
-        envs.reset(seed=[1, None])
+    with pytest.raises(ValueError, match="seed must be None, an int or a sequence of num_envs=3"):
+        envs.reset(seed=[1, 2])
+    with pytest.raises(TypeError, match="seed must be None, an int or a sequence"):
+        envs.reset(seed=1.5)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="reset_mask"):
         envs.reset(options={"reset_mask": [True, False, True]})
     with pytest.raises(ValueError, match="at least one row"):
@@ -290,11 +318,11 @@ def test_bad_actions_seeds_and_masks_are_rejected() -> None:
     with pytest.raises(ValueError, match="unknown reset option"):
         envs.reset(options={"rider_weight": 80.0})
     with pytest.raises(ValueError, match="rows must not repeat a row"):
-        envs.reset_rows(np.array([0, 0]), [None, None])
+        envs.reset_rows(np.array([0, 0]), [None, None], [None, None])
     with pytest.raises(ValueError, match=r"row indices in \[0, 3\)"):
-        envs.reset_rows(np.array([3]), [None])
-    with pytest.raises(ValueError, match="one options entry per row"):
-        envs.reset_rows(np.array([0, 1]), [None])
+        envs.reset_rows(np.array([3]), [None], [None])
+    with pytest.raises(ValueError, match="one seed and one options entry per row"):
+        envs.reset_rows(np.array([0, 1]), [None], [None, None])
     # finite out-of-range actions are clipped, a (n,) action is accepted as (n, 1)
     _, _, _, _, info = envs.step(np.array([5.0, -5.0, 0.5], dtype=np.float32))
     assert info["force"].tolist() == [500.0, -500.0, 250.0]

@@ -1,0 +1,74 @@
+"""The ``info`` of :class:`~segway_env.vector.SegwayVectorEnv` in Gymnasium's vector layout.
+
+Every entry is a full-length array with a ``_key`` mask of the rows it holds; the cost terms sit in
+a nested dict with masks of their own. When every row reports, the masks are one shared read-only
+all-True array (building a fresh mask per key and step cost as much as the rest of ``info``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["COST_KEYS", "add_final", "vector_info"]
+
+#: The cost-rate terms of ``info["cost"]`` (the kernel's output columns 0-4, in this order).
+COST_KEYS = ("position", "velocity", "tilt", "tilt_rate", "effort")
+
+
+def vector_info(
+    rows: NDArray[np.int64],
+    n: int,
+    all_rows: NDArray[np.bool_],
+    columns: Mapping[str, NDArray[Any]],
+    cost: Mapping[str, NDArray[Any]],
+) -> dict[str, Any]:
+    """``info`` of ``rows`` out of ``n``: copies of ``columns`` and ``cost`` (arrays over all rows), zero elsewhere.
+
+    ``all_rows`` is the read-only all-True mask used when ``rows`` are every row.
+    """
+    if len(rows) == n:
+        mask = all_rows
+
+        def pick(source: NDArray[Any]) -> NDArray[Any]:
+            return np.array(source, dtype=np.float64)
+
+    else:
+        mask = np.zeros(n, dtype=np.bool_)
+        mask[rows] = True
+        mask.setflags(write=False)
+
+        def pick(source: NDArray[Any]) -> NDArray[Any]:
+            full = np.zeros(source.shape)
+            full[rows] = source[rows]
+            return full
+
+    info: dict[str, Any] = {}
+    for key, value in columns.items():
+        info[key] = pick(value)
+        info[f"_{key}"] = mask
+    cost_info: dict[str, Any] = {}
+    for key in COST_KEYS:
+        cost_info[key] = pick(cost[key])
+        cost_info[f"_{key}"] = mask
+    info["cost"] = cost_info
+    info["_cost"] = mask
+    return info
+
+
+def add_final(
+    info: dict[str, Any], rows: NDArray[np.int64], final_obs: NDArray[np.float32], final_info: dict[str, Any], n: int
+) -> None:
+    """``final_obs`` / ``final_info`` of the rows done this step (Gymnasium's SAME_STEP layout)."""
+    mask = np.zeros(n, dtype=np.bool_)
+    mask[rows] = True
+    obs = np.full(n, None, dtype=object)
+    for j, i in enumerate(rows.tolist()):
+        obs[i] = final_obs[j]
+    info["final_obs"] = obs
+    info["_final_obs"] = mask
+    info["final_info"] = final_info
+    info["_final_info"] = mask.copy()
