@@ -350,10 +350,11 @@ class LeaderboardResult:
 def measure_leaderboard(timeout_s: float = 150.0, extra_args: Sequence[str] = ()) -> LeaderboardResult:
     """Run the full ``segway-leaderboard`` into a temporary folder and time it.
 
-    Looked up on ``PATH`` at run time; if it does not exist, or fails, or takes longer than
+    Looked up on ``PATH`` (then beside the running interpreter) at run time; if it does not exist, or fails, or takes longer than
     ``timeout_s`` seconds, the result says so instead of a number.
     """
-    exe = shutil.which("segway-leaderboard")
+    # on PATH, or beside this interpreter (``make bench`` runs .venv/bin/python without activating it)
+    exe = shutil.which("segway-leaderboard") or shutil.which("segway-leaderboard", path=os.path.dirname(sys.executable))
     if exe is None:
         return LeaderboardResult(None, "n/a: segway-leaderboard is not installed")
     with tempfile.TemporaryDirectory(prefix="segway-bench-") as out:

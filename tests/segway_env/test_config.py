@@ -146,3 +146,16 @@ def test_make_vec_with_rgb_array_renders_every_row(env_id: str) -> None:
     assert all(f.dtype == np.uint8 and f.ndim == 3 and f.shape[2] == 3 for f in frames)
     assert not np.array_equal(frames[0], frames[1])  # each row's own state
     envs.close()
+
+
+def test_the_pymunk_backends_take_the_config_too() -> None:
+    pytest.importorskip("pymunk")
+    from segway_env.rigid import RIGID_SUBSTEPS, SegwayRigidEnv
+    from segway_env.wheeled import WHEELED_SUBSTEPS, SegwayWheeledEnv
+
+    cfg = EnvConfig(max_force=300.0, reference="step")
+    for cls, substeps in ((SegwayRigidEnv, RIGID_SUBSTEPS), (SegwayWheeledEnv, WHEELED_SUBSTEPS)):
+        env = cls(config=cfg)
+        assert env.max_force == 300.0 and env.substeps == substeps  # the backend's own sub-step default
+        with pytest.raises(TypeError, match="did you mean 'max_force'"):
+            cls(max_forc=1.0)

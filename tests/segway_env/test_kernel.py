@@ -67,3 +67,12 @@ def test_compile_time_is_measured_once() -> None:
     first = kernel.warm_up()
     assert kernel.compile_seconds == first and first > 0.0
     assert kernel.warm_up() == first
+
+
+def test_missing_numba_names_the_install_command() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys; sys.modules['numba'] = None\ntry:\n    import segway_env\nexcept ImportError as exc:\n    print(exc)\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    assert 'needs numba for its compiled step kernel; install it with pip install "numba>=0.60,<0.70"' in out.stdout
