@@ -33,7 +33,7 @@ _GRID_STEPS = 1024
 
 
 class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
-    """A Segway with a human rider: a rigid rod on a cart (paper §2, corrected; DESIGN.md §3).
+    """A Segway with a human rider: a rigid rod on a cart (paper §2, corrected; docs/model.md).
 
     ## Description
 
