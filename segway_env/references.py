@@ -189,14 +189,28 @@ def sample_mixtures(
 
     Returns ``mix`` of shape ``(k, 4, S)`` (rows ``starts, levels, amplitudes, omegas``, with
     ``S = ceil(horizon / segment_range[0])`` columns, enough for any draw) and ``counts`` (k,):
-    the segments each mixture uses. Draw order: levels, sine coin flips, amplitudes, omegas and
-    segment lengths, each as one ``(k, S)`` array.
+    the segments each mixture uses. Draw order: for ``k = 1``, segment by segment (level, coin
+    flip, amplitude if a sine, omega, length), the order of the single env since v0, so a seeded
+    episode keeps its reference; for ``k > 1``, levels, coin flips, amplitudes, omegas and lengths
+    each as one ``(k, S)`` array (one call per quantity instead of five per segment and row).
     """
     _positive("horizon", horizon)
     lo, hi = segment_range
     if not 0 < lo <= hi:
         raise ValueError(f"segment_range must satisfy 0 < low <= high, got {segment_range}")
     cols = max(1, math.ceil(horizon / lo))
+    if k == 1:
+        one = np.zeros((1, 4, cols + 1))  # one spare column against rounding of the accumulated starts
+        j, start = 0, 0.0
+        while True:
+            one[0, :, j] = start, float(rng.uniform(-max_level, max_level)), 0.0, 0.0
+            if rng.random() < sine_probability:
+                one[0, 2, j] = float(rng.uniform(0.0, max_amplitude))
+            one[0, 3, j] = float(rng.uniform(*omega_range))
+            start = start + float(rng.uniform(lo, hi))
+            if start >= horizon:
+                return one, np.array([j + 1], dtype=np.int64)
+            j += 1
     mix = np.empty((k, 4, cols))
     mix[:, 1] = rng.uniform(-max_level, max_level, size=(k, cols))
     is_sine = rng.random(size=(k, cols)) < sine_probability

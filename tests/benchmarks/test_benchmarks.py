@@ -57,7 +57,7 @@ def test_bad_sizes_are_rejected() -> None:
 
 
 def test_missing_leaderboard_is_reported_not_faked(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(shutil, "which", lambda name: None)
+    monkeypatch.setattr(shutil, "which", lambda name, path=None: None)
     result = measure_leaderboard()
     assert result.wall_s is None and result.note.startswith("n/a")
 
