@@ -23,7 +23,10 @@ rows, one ``(rows, d)`` draw per step. So:
   actions, a single env reproduces the row exactly (without noise, which the two draw from
   different streams).
 
-``tests/segway_env/test_vector.py`` checks all three. (Until the kernel, row ``i`` replayed the
+Gymnasium's per-env seeds, ``reset(seed=[s0, s1, ...])`` (and ``reset_rows`` with seeds, which
+the evaluator uses), give a row a generator of its own: that row is then the single env reset
+with its seed, bit for bit, noise and random pushes included, at the price of per-row draws.
+``tests/segway_env/test_vector.py`` checks all four. (Until the kernel, row ``i`` replayed the
 single env seeded ``seed + i``; that needed one generator per row, drawn in Python at every
 autoreset, which made episode starts the cost of the whole step.)
 
