@@ -15,7 +15,7 @@ from typing import Any
 from eval.cli_checks import int_option, prepare_output_dir
 from eval.leaderboard import run_leaderboard, write_board
 from eval.registry import agent_names
-from eval.scenarios import SCENARIO_NAMES, get_scenario
+from eval.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, get_scenario
 
 __all__ = ["eval_main", "leaderboard_main"]
 
@@ -47,7 +47,12 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--agent", action="append", default=[], metavar="AGENT", help="one more agent (repeatable)")
     parser.add_argument(
-        "--scenarios", nargs="+", default=list(SCENARIO_NAMES), metavar="NAME", help="scenarios (default: all)"
+        "--scenarios",
+        nargs="+",
+        default=list(DEFAULT_SCENARIOS),
+        metavar="NAME",
+        help=f"scenarios, or 'all' (default: {' '.join(DEFAULT_SCENARIOS)}; the pymunk ones, "
+        f"{' '.join(n for n in SCENARIO_NAMES if n not in DEFAULT_SCENARIOS)}, are opt-in)",
     )
     parser.add_argument(
         "--episodes",
@@ -59,6 +64,8 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-frequency", action="store_true", help="skip the frequency analysis")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
+    if args.scenarios == ["all"]:
+        args.scenarios = list(SCENARIO_NAMES)
     try:
         prepare_output_dir(args.out)  # before minutes of evaluation, not after
         for s in args.scenarios:

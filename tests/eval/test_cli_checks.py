@@ -66,12 +66,12 @@ def test_int_option_names_option_constraint_and_value() -> None:
 def _clis() -> dict[str, tuple[Callable[[list[str]], int], str, str, list[str]]]:
     """Entry point, module and attribute of the work it must not start, extra arguments."""
     import eval.cli
-    import eval.paper
+    import paper.reproduce
 
     return {
         "segway-leaderboard": (eval.cli.leaderboard_main, "eval.cli", "run_leaderboard", ["--quiet"]),
         "segway-eval": (eval.cli.eval_main, "eval.cli", "run_leaderboard", ["--agent", "lqr", "--scenario", "step"]),
-        "segway-paper": (eval.paper.main, "eval.paper", "reproduce", []),
+        "segway-paper": (paper.reproduce.main, "paper.reproduce", "reproduce", []),
     }
 
 
