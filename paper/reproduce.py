@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 import segway_env  # noqa: F401 - registers the env ids
 from baselines import LQRAgent, closed_loop, step_metrics
+from eval.cli_checks import OutputPathError, prepare_output_dir
 from eval.frequency import hinf_norm, reference_transfer
 from paper.common import FIGURES, MASSES, Claim
 from paper.common import save as _save
@@ -325,6 +326,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--out", default="figs", help="directory to write the PNG figures and paper_check.md into")
     args = parser.parse_args(argv)
+    try:
+        prepare_output_dir(args.out)  # before the figures are computed, not after
+    except OutputPathError as exc:
+        parser.exit(2, f"segway-paper: error: {exc}\n")
     claims = reproduce(args.out)
     print(f"wrote {len(FIGURES)} figures and paper_check.md ({len(claims)} claims) to {args.out}")
     for c in claims:

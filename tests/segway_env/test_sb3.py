@@ -70,8 +70,14 @@ def test_adapter_rows_are_the_vector_env_rows() -> None:
             assert np.array_equal(info_a[i]["terminal_observation"], info_v["final_obs"][i])
 
 
-def test_single_env_passes_sb3_check_env() -> None:
-    check_env(gym.make("Segway-v0").unwrapped, warn=True)
+@pytest.mark.parametrize("env_id", ["Segway-v0", "SegwayMeasured-v0"])
+def test_single_env_passes_sb3_check_env_without_warnings(env_id: str) -> None:
+    """SB3's checker reports problems as warnings: each one is a failure here."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make(env_id).unwrapped, warn=True)
 
 
 def test_seeds_options_and_info_keys() -> None:
