@@ -60,23 +60,12 @@ class LinearPolicyAgent:
 
     def features(self, obs: NDArray[np.float32], state: Any, episode_start: NDArray[Any] | None) -> tuple[NDArray[np.float64], Any]:  # fmt: skip
         """The policy's input for a batch ``(n, d)`` of ``-v0`` observations, and the history to keep."""
-        from segway_env.history import history_features, history_push, history_reset
+        from segway_env.history import history_advance, history_features
 
         f = v1_features(obs, self.observe)
         if not self.history:
             return f.astype(np.float64), None
-        fresh = history_reset(f, self.history)
-        if state is None:
-            hist = fresh
-        else:
-            past_obs, past_act, last_action = state
-            hist = history_push((past_obs, past_act), f, last_action)
-            if episode_start is not None:
-                starts = np.asarray(episode_start, dtype=bool)
-                hist = (
-                    np.where(starts[:, None, None], fresh[0], hist[0]),
-                    np.where(starts[:, None], fresh[1], hist[1]),
-                )
+        hist = history_advance(f, self.history, state, episode_start)
         return history_features(hist).astype(np.float64), hist
 
     def act(self, features: NDArray[np.float64]) -> NDArray[np.float32]:

@@ -303,20 +303,9 @@ class SB3Agent:
         deterministic: bool,
     ) -> tuple[NDArray[np.float32], Any]:
         """The same history as :class:`segway_env.history.HistoryObservation` builds, kept in ``state``."""
-        from segway_env.history import history_features, history_push, history_reset
+        from segway_env.history import history_advance, history_features
 
-        fresh = history_reset(batch, self.history)
-        if state is None:
-            hist = fresh
-        else:
-            past_obs, past_act, last_action = state
-            hist = history_push((past_obs, past_act), batch, last_action)
-            if episode_start is not None:
-                starts = np.asarray(episode_start, dtype=bool)
-                hist = (
-                    np.where(starts[:, None, None], fresh[0], hist[0]),
-                    np.where(starts[:, None], fresh[1], hist[1]),
-                )
+        hist = history_advance(batch, self.history, state, episode_start)
         features = history_features(hist)
         if self.obs_normalizer is not None:
             features = self.obs_normalizer.normalize_obs(features).astype(np.float32)

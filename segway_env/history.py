@@ -16,7 +16,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-__all__ = ["HistoryObservation", "history_features", "history_push", "history_reset"]
+__all__ = ["HistoryObservation", "history_advance", "history_features", "history_push", "history_reset"]
 
 Array = NDArray[np.float32]
 
@@ -35,6 +35,23 @@ def history_push(history: tuple[Array, Array], obs: Array, action: Array) -> tup
     new_obs = np.concatenate([past_obs[:, 1:], np.asarray(obs, dtype=np.float32)[:, None, :]], axis=1)
     new_act = np.concatenate([past_act[:, 1:], np.asarray(action, dtype=np.float32).reshape(-1, 1)], axis=1)
     return new_obs, new_act
+
+
+def history_advance(obs: Array, k: int, state: Any, episode_start: NDArray[Any] | None) -> tuple[Array, Array]:
+    """The histories after observing ``obs`` ``(n, d)``, from a run-time ``state`` ``(obs, actions, last_action)``.
+
+    ``state=None`` starts fresh; rows where ``episode_start`` is true start fresh as well (what
+    :class:`agents.SB3Agent` and :class:`agents.linear_policy.LinearPolicyAgent` keep in ``state``).
+    """
+    fresh = history_reset(obs, k)
+    if state is None:
+        return fresh
+    past_obs, past_act, last_action = state
+    hist = history_push((past_obs, past_act), obs, last_action)
+    if episode_start is None:
+        return hist
+    starts = np.asarray(episode_start, dtype=bool)
+    return np.where(starts[:, None, None], fresh[0], hist[0]), np.where(starts[:, None], fresh[1], hist[1])
 
 
 def history_features(history: tuple[Array, Array]) -> Array:
