@@ -19,7 +19,8 @@ from __future__ import annotations
 
 from baselines._common import MEASURED_OBS_NAMES, STATE_OBS_NAMES
 from baselines.linear import closed_loop, linear_plant
-from baselines.lqr import LQRAgent
+from baselines.lqr import LQRAgent, LQRFeedForwardAgent
+from baselines.mpc import MPCAgent
 from baselines.mrac import MRACAgent
 from baselines.observer import ObserverLQRAgent
 from baselines.pid import PIDAgent
@@ -32,6 +33,8 @@ __all__ = [
     "Agent",
     "Episode",
     "LQRAgent",
+    "LQRFeedForwardAgent",
+    "MPCAgent",
     "MRACAgent",
     "ObserverLQRAgent",
     "PIDAgent",

@@ -1,4 +1,4 @@
-r"""Discrete LQR state feedback with reference feed-forward (paper §4.2, Eqs. 21–26, and §6.2, Eq. 59)."""
+r"""Discrete LQR state feedback with the paper's reference precompensator (§4.2, Eqs. 21–26; §6.2, Eq. 59)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from baselines._common import (
 )
 from segway_env import DT, CostWeights, SegwayParams
 
-__all__ = ["LQRAgent", "error_map"]
+__all__ = ["LQRAgent", "LQRFeedForwardAgent", "error_map"]
 
 
 def error_map() -> FloatArray:
@@ -37,9 +37,10 @@ def error_map() -> FloatArray:
 class LQRAgent(ClassicalAgent):
     r"""Linear-quadratic regulator on the tracking error, designed on the nominal rider (``Segway-v0``).
 
-    The force is :math:`F_k = -K e_k` with the tracking error
-    :math:`e = [x - r,\ \dot x - \dot r,\ \theta,\ \dot\theta]`, and the action is
-    ``a = F / max_force``, clipped to [-1, 1].
+    The force is paper Eq. 59, :math:`F_k = -K s_k + K_r r_k`, with the state
+    :math:`s = [x,\ \dot x,\ \theta,\ \dot\theta]` and the reference position ``r``; the
+    action is ``a = F / max_force``, clipped to [-1, 1]. ``ṙ`` is not used (see
+    :class:`LQRFeedForwardAgent` for the design that feeds it forward).
 
     Design
     ------
@@ -55,16 +56,16 @@ class LQRAgent(ClassicalAgent):
     barely move). Nominal closed-loop poles at ``dt = 0.01`` s, as ``ln(z)/dt``:
     −12.55, −5.26, −1.18 ± 0.77j rad/s.
 
-    Reference feed-forward
-    ----------------------
-    Paper Eq. 59 writes :math:`u = -Kx + K_r r` with a scalar precompensator
-    :math:`K_r = -1 / (C (A - BK)^{-1} B)`. The cart position is a pure integrator at the upright
-    (the first column of ``A`` is zero), so that precompensator equals :math:`K_1`, the position
-    gain, and Eq. 59 is feedback on :math:`x - r`. Here the velocity error :math:`\dot x - \dot r`
-    is fed back as well (``Segway-v0`` observes ``ṙ``), which removes the lag on ramps and
-    sinusoids and leaves the step response unchanged. Either way the steady-state position error
-    to a constant ``r`` is zero, for every rider mass the loop stays stable at, because the
-    equilibrium of :math:`\dot s = (A - BK)s + BK[r, 0, 0, 0]^T` has ``x = r`` whatever ``A``.
+    Reference precompensator (Eq. 59)
+    ---------------------------------
+    :math:`K_r = 1 / (C (I - A_d + B_d K)^{-1} B_d)` with ``C = [1, 0, 0, 0]``, the discrete form
+    of the paper's :math:`-1 / (C (A - BK)^{-1} B)`: the unit DC gain from ``r`` to ``x``, so the
+    steady-state error to a constant ``r`` is zero. The cart position is a pure integrator at the
+    upright (the first column of ``A`` is zero), so :math:`K_r = K_1`, the position gain, and the
+    law is feedback on :math:`[x - r, \dot x, \theta, \dot\theta]`; the equilibrium of the
+    closed loop has ``x = r`` for every rider mass the loop stays stable at, whatever ``A``. The
+    closed loop from ``r`` to ``x`` is low-pass: amplitude ratio (the linear ZOH model, nominal
+    rider) 0.98 / 0.89 / 0.61 / 0.34 at 0.5 / 1 / 2 / 4 rad/s, never above 1.
 
     Measured (``tests/baselines/test_tracking.py``)
     ------------------------------------------------
@@ -134,12 +135,21 @@ class LQRAgent(ClassicalAgent):
         #: Nominal closed-loop poles, the eigenvalues of ``Ad − Bd K`` (z-plane).
         self.poles: FloatArray = np.asarray(poles)
         require_stable("LQRAgent", self.poles, discrete=True)
+        #: Eq. 59's reference gain ``K_r``, N/m.
+        self.K_r = self.reference_gain
         # Action per observation component: a = gain @ obs.
-        self._gain: FloatArray = -(self.K @ error_map()) / self.max_force
+        self._gain: FloatArray = self._observation_gain() / self.max_force
+
+    def _observation_gain(self) -> FloatArray:
+        """Force per observation component ``[x, ẋ, θ, θ̇, r, ṙ]``, N per unit, shape (1, 6): Eq. 59."""
+        gain = np.zeros((1, 6))
+        gain[0, :4] = -self.K[0]
+        gain[0, 4] = self.K_r
+        return gain
 
     @property
     def reference_gain(self) -> float:
-        """Paper Eq. 59's precompensator ``K_r = −1 / (C (Ad − Bd K − I)^{-1} Bd)`` (discrete), N/m.
+        """Paper Eq. 59's precompensator ``K_r = 1 / (C (I − Ad + Bd K)^{-1} Bd)`` (discrete), N/m.
 
         It equals ``K[0, 0]`` (the position gain) because ``x`` is a pure integrator at the upright.
         """
@@ -158,4 +168,22 @@ class LQRAgent(ClassicalAgent):
         return self._statespace(np.zeros((0, 0)), np.zeros((0, 6)), np.zeros((1, 0)), self._gain, self.dt)
 
     def __repr__(self) -> str:
-        return f"LQRAgent(K={np.round(self.K, 3).tolist()}, max_force={self.max_force}, dt={self.dt})"
+        return f"{type(self).__name__}(K={np.round(self.K, 3).tolist()}, max_force={self.max_force}, dt={self.dt})"
+
+
+class LQRFeedForwardAgent(LQRAgent):
+    r"""The LQR of :class:`LQRAgent` on the full tracking error, ``ṙ`` fed forward (the ``lqr-ff`` row).
+
+    :math:`F_k = -K e_k` with :math:`e = [x - r,\ \dot x - \dot r,\ \theta,\ \dot\theta]`,
+    i.e. Eq. 59 plus :math:`K_2 \dot r`. This is the LQR-optimal law for a **ramp** reference
+    (constant ``ṙ``): the cart's steady velocity equals ``ṙ`` with no following error, where
+    Eq. 59 lags by :math:`K_2 \dot r / K_1`. On sinusoids the ``ṙ`` channel adds a zero at
+    about −0.68 rad/s to ``r → x``, which amplifies: amplitude ratio (linear ZOH model, nominal
+    rider) 1.22 / 1.58 / 1.88 / 2.02 at 0.5 / 1 / 2 / 4 rad/s. The step response is that of
+    :class:`LQRAgent` (``ṙ = 0``). Same design, same poles, same arguments.
+    """
+
+    name: ClassVar[str] = "LQR-ff"
+
+    def _observation_gain(self) -> FloatArray:
+        return np.asarray(-(self.K @ error_map()))

@@ -19,10 +19,25 @@ from baselines._common import (
 )
 from baselines.lqr import LQRAgent
 from segway_env import DT, CostWeights, SegwayParams
-from segway_env.dynamics import OUTPUT_MATRIX
+from segway_env.dynamics import OUTPUT_MATRIX, linearize, segway_rhs
 from segway_env.env import DEFAULT_MEASURED_NOISE
 
-__all__ = ["ObserverLQRAgent"]
+__all__ = ["ObserverLQRAgent", "disturbance_inputs"]
+
+
+def disturbance_inputs(params: SegwayParams, dt: float) -> FloatArray:
+    """ZOH input matrix ``[G_F, G_P]`` (4×2) of a force at the cart and a push at the rider's centre of mass.
+
+    The push column is read off :func:`segway_env.dynamics.segway_rhs` (the accelerations are
+    linear in the push), so the observer's noise model uses the env's own physics.
+    """
+    A, B = linearize(params)
+    zero = np.zeros(4)
+    push = np.asarray(segway_rhs(0.0, zero, np.array([0.0, 1.0]), params)) - np.asarray(
+        segway_rhs(0.0, zero, np.array([0.0, 0.0]), params)
+    )
+    G = np.hstack([B, push.reshape(4, 1)])
+    return np.asarray(control.c2d(control.ss(A, G, np.eye(4), np.zeros((4, 2))), dt, method="zoh").B)
 
 
 class ObserverLQRAgent(ClassicalAgent):
@@ -36,7 +51,7 @@ class ObserverLQRAgent(ClassicalAgent):
     .. math::
 
         \hat s_{k|k} = \hat s_{k|k-1} + M (y_k - C \hat s_{k|k-1}), \qquad
-        F_k = -K (\hat s_{k|k} - [r_k, \dot r_k, 0, 0]^T), \qquad
+        F_k = -K \hat s_{k|k} + K_r r_k, \qquad
         \hat s_{k+1|k} = A_d \hat s_{k|k} + B_d F_k .
 
     This is paper Eq. 32 sampled, with the control law of Eq. 33. ``M = P Cᵀ (C P Cᵀ + R_v)⁻¹``
@@ -45,11 +60,15 @@ class ObserverLQRAgent(ClassicalAgent):
 
     - measurement noise ``R_v = diag(noise_std²)``, by default the std of ``SegwayMeasured-v0``
       (:data:`segway_env.env.DEFAULT_MEASURED_NOISE`, 5 mm and 2 mrad);
-    - process noise: a force disturbance entering like the cart force, ``G = B_d`` with std
-      ``process_noise_std`` N (default 100 N), which stands for unmodelled forces, pushes and the
-      rider-mass mismatch. With 20 N the filter trusts the nominal model so much that a 160 kg
-      rider overshoots a 1 m step by 35 cm; with 100 N the overshoot is 2 cm and the estimation
-      error poles sit near −40 ± 40j rad/s, at the price of noisier velocity estimates.
+    - process noise on the two directions disturbances enter (:func:`disturbance_inputs`): a
+      force at the cart, std ``process_noise_std`` N (default 100 N; unmodelled forces, a slope's
+      gravity component, the rider-mass mismatch), and a push at the rider's centre of mass, std
+      ``push_noise_std`` N (default 200 N; pushes, terrain bumps felt through the rider).
+      Modelling only the cart force (as before) left an error mode at −1.59 ± 0.84j rad/s,
+      hardly faster than the regulator's dominant pair and slower than its other poles: a push
+      enters in a direction the filter did not expect, and the estimate lagged it. With both channels the nominal error poles, as ``ln(z)/dt``, are
+      −40.6 ± 40.5j and −12.8 ± 12.8j rad/s, all faster than every regulator pole (−12.55,
+      −5.26, −1.18 ± 0.77j) and 10× the dominant pair.
 
     The filter is fed the force the agent *commanded*, clipped to ``±max_force`` (and to
     ``±force_limit`` if the agent is told the actuator limit): the agent cannot see the applied
@@ -80,7 +99,9 @@ class ObserverLQRAgent(ClassicalAgent):
     noise_std : (float, float)
         Measurement noise std of position (m) and tilt (rad) assumed by the filter.
     process_noise_std : float
-        Std of the force disturbance assumed by the filter, N per sample.
+        Std of the force disturbance at the cart assumed by the filter, N per sample.
+    push_noise_std : float
+        Std of the push at the rider's centre of mass assumed by the filter, N per sample.
     force_limit : float, optional
         Actuator saturation the agent knows about, N; the filter's input is clipped to it.
     """
@@ -98,6 +119,7 @@ class ObserverLQRAgent(ClassicalAgent):
         weights: CostWeights | None = None,
         noise_std: Sequence[float] = DEFAULT_MEASURED_NOISE,
         process_noise_std: float = 100.0,
+        push_noise_std: float = 200.0,
         force_limit: float | None = None,
     ) -> None:
         super().__init__(max_force=max_force, dt=dt)
@@ -118,7 +140,11 @@ class ObserverLQRAgent(ClassicalAgent):
         )
         self.C = np.array(OUTPUT_MATRIX)
         Rv = np.diag(std**2)
-        L, P, est_poles = control.dlqe(self.Ad, self.Bd, self.C, np.array([[self.process_noise_std**2]]), Rv)
+        self.push_noise_std = check_positive("push_noise_std", push_noise_std, "N")
+        #: Noise input matrix (ZOH), columns: force at the cart, push at the rider's centre of mass, shape (4, 2).
+        self.G: FloatArray = disturbance_inputs(self.params, self.dt)
+        Qn = np.diag([self.process_noise_std**2, self.push_noise_std**2])
+        L, P, est_poles = control.dlqe(self.Ad, self.G, self.C, Qn, Rv)
         #: A-priori steady-state error covariance of the filter, shape (4, 4).
         self.P: FloatArray = np.asarray(P)
         #: Predictor gain of :func:`control.dlqe`, ``L = Ad M``, shape (4, 2).
@@ -129,9 +155,9 @@ class ObserverLQRAgent(ClassicalAgent):
         self.estimator_poles: FloatArray = np.asarray(est_poles)
         require_stable("ObserverLQRAgent (Kalman filter)", self.estimator_poles, discrete=True)
         self.poles: FloatArray = np.concatenate([self.lqr.poles, self.estimator_poles])
+        # Eq. 59 as in LQRAgent: the reference enters as K_r r (= K_1 r), r_dot is not used.
         self._ref_map = np.zeros((4, 2))
-        self._ref_map[0, 0] = 1.0
-        self._ref_map[1, 1] = 1.0
+        self._ref_map[0, 0] = self.lqr.K_r / self.K[0, 0]
         self.last_estimate: FloatArray = np.zeros((0, 4))
 
     def _initial_state(self, obs: FloatArray) -> State | None:

@@ -32,7 +32,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 import segway_env  # noqa: F401 - registers the env ids
-from baselines import LQRAgent, MRACAgent, ObserverLQRAgent, PIDAgent, closed_loop, rollout, step_metrics
+from baselines import (
+    LQRAgent,
+    LQRFeedForwardAgent,
+    MRACAgent,
+    ObserverLQRAgent,
+    PIDAgent,
+    closed_loop,
+    rollout,
+    step_metrics,
+)
 from baselines.rollout import Episode
 from eval.frequency import hinf_norm, reference_transfer
 from segway_env import SegwayParams
@@ -350,7 +359,7 @@ def _mrac_sine(out: Path, claims: list[Claim]) -> None:
         t = ep.time[1:]
         err_first[mass] = float(np.abs(e[t <= 2.0, 0]).max())
         err_last[mass] = float(np.abs(e[t >= 8.0, 0]).max())
-        tab = _step_env(MRACAgent(gamma_x=5e3, gamma_r=5e3), mass, reference="sine")
+        tab = _step_env(MRACAgent.paper_table2(), mass, reference="sine")
         e2 = tab.states[1:] - np.array([mem[0][0] for mem in tab.memories])
         err_table2[mass] = float(np.abs(e2[tab.time[1:] >= 8.0, 0]).max())
         dflt = _step_env(MRACAgent(), mass, reference="sine")
@@ -444,9 +453,10 @@ def _bode(out: Path, claims: list[Claim]) -> None:
     ax[0, 1].legend(fontsize=8)
     _save(fig, out / FIGURES[5])
     worst = max(norms_x, key=lambda k: norms_x[k])
-    # The paper's loop (Eq. 56, B_m = B K_r) feeds the position reference only; the agent also feeds
-    # the reference rate forward, and the leaderboard reports that loop: give both numbers.
-    with_rate = hinf_norm(reference_transfer(closed_loop(agent, SegwayParams(m=100.0))[["x"], ["r", "r_dot"]]))
+    # The paper's loop (Eq. 56, B_m = B K_r) feeds the position reference only, as LQRAgent (Eq. 59) does;
+    # the lqr-ff row also feeds the reference rate forward: give its number beside.
+    ff = LQRFeedForwardAgent()
+    with_rate = hinf_norm(reference_transfer(closed_loop(ff, SegwayParams(m=100.0))[["x"], ["r", "r_dot"]]))
     claims.append(
         Claim(
             "§6.1, Fig. 17",
@@ -478,7 +488,7 @@ def _bode(out: Path, claims: list[Claim]) -> None:
             "‖T_rx‖∞ = "
             + ", ".join(f"{m:.0f} kg: {norms_x[m]:.4f}" for m in MASSES)
             + " (control.norm, method='scipy'), position reference only as in Eq. 56; ‖T_rθ‖∞ ≤ "
-            + f"{max(norms_t.values()):.3f} rad/m. With the agent's ṙ feed-forward (the loop on the leaderboard) "
+            + f"{max(norms_t.values()):.3f} rad/m. With lqr-ff's ṙ feed-forward "
             + f"‖T_rx‖∞ = {with_rate:.2f} at 100 kg: the sine is amplified, not just passed",
             _verdict(
                 norms_x[worst] < 1.0,

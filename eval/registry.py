@@ -7,8 +7,8 @@ evaluator also reads, when present, ``name``, ``env_id`` (``"Segway-v0"`` or
 ``"SegwayMeasured-v0"``) and ``as_statespace()`` (the controller from observation to normalised
 action, for the frequency analysis).
 
-Registered names: the classical agents of :mod:`baselines` (``lqr``, ``kalman-lqr``, ``mrac``,
-``pid``), then every entry shipped in the zoo (``agents/zoo/<name>/``, loaded with
+Registered names: the classical agents of :mod:`baselines` (``lqr``, ``lqr-ff``, ``mpc``,
+``kalman-lqr``, ``mrac``, ``pid``), then every entry shipped in the zoo (``agents/zoo/<name>/``, loaded with
 :func:`agents.zoo.load_zoo_agent`), then the ``segway_gym.agents`` entry-point group (each entry
 point loads a zero-argument factory); :func:`register_agent` adds more at run time.
 
@@ -82,6 +82,8 @@ def _baseline(class_name: str) -> AgentFactory:
 
 _REGISTRY: dict[str, AgentFactory] = {
     "lqr": _baseline("LQRAgent"),
+    "lqr-ff": _baseline("LQRFeedForwardAgent"),
+    "mpc": _baseline("MPCAgent"),
     "kalman-lqr": _baseline("ObserverLQRAgent"),
     "mrac": _baseline("MRACAgent"),
     "pid": _baseline("PIDAgent"),

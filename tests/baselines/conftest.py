@@ -8,9 +8,9 @@ import gymnasium as gym
 import pytest
 
 import segway_env  # noqa: F401 - registers the env ids
-from baselines import Episode, LQRAgent, MRACAgent, ObserverLQRAgent, PIDAgent, rollout
+from baselines import Episode, LQRAgent, LQRFeedForwardAgent, MPCAgent, MRACAgent, ObserverLQRAgent, PIDAgent, rollout
 
-AGENT_CLASSES = (LQRAgent, ObserverLQRAgent, MRACAgent, PIDAgent)
+AGENT_CLASSES = (LQRAgent, LQRFeedForwardAgent, MPCAgent, ObserverLQRAgent, MRACAgent, PIDAgent)
 
 
 @pytest.fixture(params=AGENT_CLASSES, ids=lambda c: c.__name__)

@@ -8,7 +8,8 @@ import control
 import numpy as np
 import pytest
 
-from baselines import LQRAgent, MRACAgent, ObserverLQRAgent, PIDAgent, closed_loop
+from baselines import LQRAgent, LQRFeedForwardAgent, MPCAgent, MRACAgent, ObserverLQRAgent, PIDAgent, closed_loop
+from baselines.observer import disturbance_inputs
 from segway_env import CostWeights, SegwayParams
 from segway_env.dynamics import OUTPUT_MATRIX, linearize
 
@@ -31,15 +32,39 @@ def test_lqr_is_dlqr_on_the_exact_zoh_model() -> None:
     assert np.all(np.abs(agent.poles) < 1.0)
 
 
-def test_lqr_feed_forward_is_paper_eq59_precompensator() -> None:
-    """x is a pure integrator at the upright, so K_r = −1/(C(A−BK)⁻¹B) equals the position gain."""
+def test_lqr_reference_gain_is_paper_eq59_precompensator() -> None:
+    """x is a pure integrator at the upright, so K_r = 1/(C(I−Ad+BdK)⁻¹Bd) equals the position gain."""
     agent = LQRAgent()
     assert agent.reference_gain == pytest.approx(agent.K[0, 0], rel=1e-9)
-    # The same identity for the continuous design of the MRAC reference model:
-    mrac = MRACAgent()
-    C = np.array([[1.0, 0.0, 0.0, 0.0]])
-    kr = -1.0 / (C @ np.linalg.solve(mrac.A - mrac.B @ mrac.K, mrac.B))[0, 0]
-    assert kr == pytest.approx(mrac.kr0, rel=1e-9)
+    D = agent.as_statespace().D[0] * agent.max_force
+    np.testing.assert_allclose(D, [*(-agent.K[0]), agent.K_r, 0.0], rtol=1e-12)  # u = −K s + K_r r, no ṙ
+    ff = LQRFeedForwardAgent().as_statespace().D[0] * agent.max_force
+    assert ff[5] == pytest.approx(agent.K[0, 1], rel=1e-12)  # lqr-ff feeds ṙ forward with the velocity gain
+
+
+def _amplitude_ratio(agent: Any, omegas: np.ndarray) -> np.ndarray:
+    """|x / r| for r = sin(ωt) (ṙ = ω cos(ωt), so the ṙ path adds jω times its transfer)."""
+    cl = closed_loop(agent)
+    z = np.exp(1j * omegas * agent.dt)
+    t_r = np.asarray(cl[["x"], ["r"]](z)).reshape(-1)
+    t_rdot = np.asarray(cl[["x"], ["r_dot"]](z)).reshape(-1)
+    return np.abs(t_r + 1j * omegas * t_rdot)
+
+
+def test_lqr_never_amplifies_a_sinusoid_and_lqr_ff_does() -> None:
+    """The done-when of the Eq. 59 change: |T_rx| <= 1.05 at every frequency (sampled-data, ZOH)."""
+    omegas = np.geomspace(0.01, 0.99 * np.pi / 0.01, 2000)
+    assert _amplitude_ratio(LQRAgent(), omegas).max() <= 1.05
+    at = np.array([0.5, 1.0, 2.0, 4.0])
+    np.testing.assert_allclose(_amplitude_ratio(LQRAgent(), at), [0.98, 0.89, 0.61, 0.34], atol=0.01)
+    np.testing.assert_allclose(_amplitude_ratio(LQRFeedForwardAgent(), at), [1.22, 1.58, 1.88, 2.02], atol=0.01)
+
+
+def test_mrac_shares_the_lqr_design_basis() -> None:
+    lqr, mrac = LQRAgent(), MRACAgent()
+    np.testing.assert_array_equal(mrac.K, lqr.K)
+    assert mrac.kr0 == lqr.K_r
+    np.testing.assert_allclose(_sorted(mrac.poles), _sorted(lqr.poles), atol=1e-12)
 
 
 def test_lqr_gain_follows_the_weights() -> None:
@@ -49,15 +74,16 @@ def test_lqr_gain_follows_the_weights() -> None:
     np.testing.assert_allclose(explicit.K, LQRAgent().K)
 
 
-@pytest.mark.parametrize("cls", [LQRAgent, ObserverLQRAgent, MRACAgent, PIDAgent], ids=lambda c: c.__name__)
+ALL = [LQRAgent, LQRFeedForwardAgent, MPCAgent, ObserverLQRAgent, MRACAgent, PIDAgent]
+
+
+@pytest.mark.parametrize("cls", ALL, ids=lambda c: c.__name__)
 def test_statespace_closed_loop_has_the_design_poles(cls: type) -> None:
     agent = cls()
     ctrl = agent.as_statespace()
     assert list(ctrl.input_labels) == list(agent.obs_names)
     assert list(ctrl.output_labels) == ["a"]
-    assert (ctrl.dt == 0) == (cls is MRACAgent), "only MRAC is a continuous design"
-    if ctrl.dt:
-        assert ctrl.dt == pytest.approx(agent.dt)
+    assert ctrl.dt == pytest.approx(agent.dt), "every agent is a sampled-data design at the control period"
     cl = closed_loop(agent)
     np.testing.assert_allclose(_sorted(cl.poles()), _sorted(agent.poles), atol=1e-8)
 
@@ -65,20 +91,48 @@ def test_statespace_closed_loop_has_the_design_poles(cls: type) -> None:
 def test_mrac_statespace_is_the_reference_model() -> None:
     agent = MRACAgent()
     cl = closed_loop(agent)
-    np.testing.assert_allclose(_sorted(cl.poles()), _sorted(np.linalg.eigvals(agent.Am)), atol=1e-9)
-    # Reference model: A_m = A − BK Hurwitz and P solves the Lyapunov equation of Eqs. 54–55.
-    np.testing.assert_allclose(agent.Am.T @ agent.P + agent.P @ agent.Am, -np.eye(4), atol=1e-8)
+    np.testing.assert_allclose(_sorted(cl.poles()), _sorted(np.linalg.eigvals(agent._Amd)), atol=1e-9)
+    # P solves the Lyapunov equation of Eqs. 54–55 with Q_L = the cost weights (unit-consistent).
+    Q_L = CostWeights().state_matrix
+    np.testing.assert_allclose(agent.Am.T @ agent.P + agent.P @ agent.Am, -Q_L, atol=1e-8)
     assert np.all(np.linalg.eigvalsh(agent.P) > 0)
+    # Per-channel rates Γ_i = γ F² / d_i²: the θ channel 100× the x channel.
+    assert agent.rates[2] == pytest.approx(100.0 * agent.rates[0])
+    table2 = MRACAgent.paper_table2()
+    np.testing.assert_array_equal(table2.rates, np.full(5, 5e3))
+    np.testing.assert_array_equal(table2.lyapunov_Q, np.eye(4))
 
 
-def test_observer_separation_principle() -> None:
+def _continuous(poles: Any, dt: float = 0.01) -> np.ndarray:
+    return np.log(np.asarray(poles, dtype=complex)) / dt
+
+
+def test_observer_poles_are_what_the_docstring_says() -> None:
+    """Every estimation-error pole is faster than every regulator pole; the slowest pair 10× the dominant one."""
     agent = ObserverLQRAgent()
-    est = np.linalg.eigvals(agent.Ad - agent.L @ OUTPUT_MATRIX)
-    np.testing.assert_allclose(_sorted(est), _sorted(agent.estimator_poles), atol=1e-10)
-    np.testing.assert_allclose(agent.L, agent.Ad @ agent.M, atol=1e-10)
-    np.testing.assert_allclose(agent.K, LQRAgent().K)
-    cl = closed_loop(agent)
-    np.testing.assert_allclose(_sorted(cl.poles()), _sorted(np.concatenate([LQRAgent().poles, est])), atol=1e-8)
+    est, reg = _continuous(agent.estimator_poles), _continuous(agent.lqr.poles)
+    np.testing.assert_allclose(
+        _sorted(est), _sorted([-40.6 + 40.5j, -40.6 - 40.5j, -12.8 + 12.8j, -12.8 - 12.8j]), atol=0.1
+    )
+    np.testing.assert_allclose(_sorted(reg), _sorted([-12.55, -5.26, -1.18 + 0.77j, -1.18 - 0.77j]), atol=0.01)
+    assert est.real.max() < reg.real.min()
+    assert est.real.max() < 10.0 * reg.real.max()
+    # The cart-force channel alone (the old noise model) leaves a mode at −1.59 ± 0.84j, not even 2× the dominant pair.
+    old = control.dlqe(agent.Ad, agent.Bd, OUTPUT_MATRIX, np.array([[100.0**2]]), np.diag(np.square(agent.noise_std)))[2]
+    assert _continuous(old).real.max() > 2.0 * reg.real.max()
+
+
+def test_push_channel_is_the_envs_physics() -> None:
+    """The push column of G, pushed through the linearisation, matches a finite difference of segway_rhs."""
+    from segway_env.dynamics import segway_rhs
+
+    p = SegwayParams()
+    G = disturbance_inputs(p, 0.01)
+    A, B = linearize(p)
+    sysd = control.c2d(control.ss(A, B, np.eye(4), 0), 0.01, "zoh")
+    np.testing.assert_allclose(G[:, :1], sysd.B, rtol=1e-12)
+    acc = np.asarray(segway_rhs(0.0, np.zeros(4), np.array([0.0, 10.0]), p)) / 10.0
+    assert G[3, 1] == pytest.approx(acc[3] * 0.01, rel=0.01)  # ≈ dt · θ̈ per N at the rider
 
 
 def test_statespace_matches_predict_in_the_linear_regime(agent: Any) -> None:
@@ -86,7 +140,7 @@ def test_statespace_matches_predict_in_the_linear_regime(agent: Any) -> None:
     ctrl = agent.as_statespace()
     rng = np.random.default_rng(0)
     obs = rng.normal(0.0, 1e-3, size=(40, agent.obs_dim))
-    frozen = not ctrl.dt  # MRAC: its frozen-gain view holds at the first step of an episode (e = 0)
+    frozen = isinstance(agent, MRACAgent)  # its frozen-gain view holds at the first step of an episode (e = 0)
     z = np.zeros(ctrl.nstates)
     state = None
     starts = np.array([True])
@@ -102,7 +156,7 @@ def test_statespace_matches_predict_in_the_linear_regime(agent: Any) -> None:
 
 
 # ---------------------------------------------------------------------------------------------- refusals
-@pytest.mark.parametrize("cls", [LQRAgent, ObserverLQRAgent, MRACAgent, PIDAgent], ids=lambda c: c.__name__)
+@pytest.mark.parametrize("cls", ALL, ids=lambda c: c.__name__)
 def test_common_arguments_are_checked(cls: type) -> None:
     with pytest.raises(ValueError, match="max_force must be finite and > 0"):
         cls(max_force=-1.0)
@@ -136,6 +190,8 @@ def test_observer_refuses_bad_noise() -> None:
         ObserverLQRAgent(noise_std=(0.005,))
     with pytest.raises(ValueError, match="process_noise_std must be finite and > 0"):
         ObserverLQRAgent(process_noise_std=0.0)
+    with pytest.raises(ValueError, match="push_noise_std must be finite and > 0"):
+        ObserverLQRAgent(push_noise_std=-1.0)
     with pytest.raises(ValueError, match="force_limit must be finite and > 0"):
         ObserverLQRAgent(force_limit=0.0)
 
@@ -143,8 +199,14 @@ def test_observer_refuses_bad_noise() -> None:
 def test_mrac_refuses_bad_options() -> None:
     with pytest.raises(ValueError, match="modification must be one of"):
         MRACAgent(modification="leakage")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match="gamma_x must be finite and > 0"):
-        MRACAgent(gamma_x=0.0)
+    with pytest.raises(ValueError, match=r"gamma_x\[2\] must be finite and >= 0"):
+        MRACAgent(gamma_x=[1.0, 1.0, -1.0, 1.0])
+    with pytest.raises(ValueError, match="gamma must be finite and >= 0"):
+        MRACAgent(gamma=-1.0)
+    with pytest.raises(ValueError, match="channel_scale must be 5 finite sizes > 0"):
+        MRACAgent(channel_scale=(1.0, 1.0, 0.0, 1.0, 1.0))
+    with pytest.raises(ValueError, match="dead_zone must be finite and >= 0"):
+        MRACAgent(dead_zone=-0.1)
     with pytest.raises(ValueError, match="lyapunov_Q must be positive definite"):
         MRACAgent(lyapunov_Q=np.diag([1.0, 1.0, 0.0, 1.0]))
     with pytest.raises(ValueError, match="hidden_units must be an integer >= 0"):

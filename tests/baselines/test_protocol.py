@@ -106,8 +106,10 @@ def test_batched_predict_equals_row_by_row(agent: Any) -> None:
 
 
 def test_episode_start_resets_only_its_rows(agent: Any) -> None:
+    # A light rider from a large tilt: MRAC adapts and MPC's force limit is active, so memory matters.
     env = gym.make(agent.env_id, rider_mass_range=None)
-    obs, _ = env.reset(seed=3, options={"reference": "step"})
+    options = {"reference": "step", "rider_mass": 40.0, "initial_state": [0.0, 0.0, 0.3, 0.0]}
+    obs, _ = env.reset(seed=3, options=options)
     state = None
     for _ in range(50):
         action, state = agent.predict(obs, state=state)
@@ -121,6 +123,8 @@ def test_episode_start_resets_only_its_rows(agent: Any) -> None:
     kept, _ = agent.predict(obs, state=state)
     np.testing.assert_allclose(reset_pair[0], fresh, rtol=1e-6)
     np.testing.assert_allclose(reset_pair[1], kept, rtol=1e-6)
+    if agent.name == "MPC":
+        return  # its memory is the QP's warm start: the (unique) optimum does not depend on it
     assert not np.allclose(fresh, kept), "50 steps of memory should change the action"
 
 
