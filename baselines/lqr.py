@@ -49,7 +49,8 @@ class LQRAgent(ClassicalAgent):
     linearisation (paper Eq. 12, :func:`segway_env.dynamics.linearize`) at the env's ``dt``, with
     ``Q = weights.state_matrix`` and ``R = weights.input_matrix(max_force)`` (paper Eqs. 21–25).
     Why ``dlqr`` rather than ``lqr``: the env holds the force constant over each period and its
-    reward is the cost sampled once per period times ``dt``, so in the linear regime
+    reward is the cost sampled once per period times ``dt``, so in the linear regime and for a
+    constant reference
     :math:`\sum_k dt\,(e_k^T Q e_k + R F_k^2)` *is* the discrete LQR cost of :math:`(A_d, B_d)`,
     and ``dlqr`` is exactly optimal for the env's reward; ``lqr`` would ignore the hold (its gain
     differs by about 10 % in the position entry at ``dt = 0.01`` s, although the closed-loop poles

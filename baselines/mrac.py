@@ -2,6 +2,7 @@ r"""Model-reference adaptive control by Lyapunov design (paper §5.2.2, Eqs. 42�
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from typing import Any, ClassVar, Literal
 
@@ -195,7 +196,7 @@ class MRACAgent(ClassicalAgent):
             rates[4] = check_nonnegative("gamma_r", gamma_r, "(N²·s per m²)")
         #: Per-channel learning rates Γ = diag(Γ_x, Γ_r) in the paper's units, shape (5,).
         self.rates: FloatArray = rates
-        self.gamma_w = check_positive("gamma_w", gamma_w, "(N·s)")
+        self.gamma_w = check_nonnegative("gamma_w", gamma_w, "(N·s)")
         if modification not in MODIFICATIONS:
             raise ValueError(f"modification must be one of {MODIFICATIONS}, got {modification!r}")
         self.modification: Modification = modification
@@ -241,6 +242,17 @@ class MRACAgent(ClassicalAgent):
         self.hidden: FloatArray = (
             rng.normal(0.0, 1.0, size=(4, self.hidden_units)) / np.array([1.0, 1.0, 0.2, 1.0])[:, None]
         )
+
+    def frozen_twin(self) -> MRACAgent:
+        """The same agent with adaptation switched off (every rate 0): action for action :class:`LQRAgent`.
+
+        ``J(frozen twin) / J(self)`` is the adaptation gain the leaderboard reports (:mod:`eval.adaptation`).
+        """
+        twin = copy.copy(self)
+        twin.rates = np.zeros_like(self.rates)
+        twin.gamma = 0.0
+        twin.gamma_w = 0.0
+        return twin
 
     @classmethod
     def paper_table2(cls, **kwargs: Any) -> MRACAgent:

@@ -87,10 +87,13 @@ class ObserverLQRAgent(ClassicalAgent):
     Measured (``tests/baselines/test_tracking.py``)
     ------------------------------------------------
     1 m step on ``SegwayMeasured-v0`` with its default noise, nominal rider: 2 % settling time
-    2.83 s (as the full-state LQR), steady-state error about 9 mm (the sensor noise makes the cart
-    wander slowly by a few mm); across 40–160 kg the settling time spreads over 2.8–6.3 s and it
-    never falls. From an estimate 0.3 m, 0.5 m/s, 0.05 rad and 0.4 rad/s wrong the position and tilt
-    errors are at the noise level (RMS 4.8 mm, 1.8 mrad) after 1 s.
+    2.89 s (the full-state LQR: 2.87 s), steady-state error about 6 mm (the sensor noise makes the
+    cart wander slowly by a few mm); across 40–160 kg the settling time spreads over 2.9–6.1 s and
+    it never falls. From an estimate 0.3 m, 0.5 m/s, 0.05 rad and 0.4 rad/s wrong the position and
+    tilt errors are at the noise level (RMS below 7.5 mm, 3 mrad) after 1 s. On the benchmark
+    (8 seeds): ``push`` scores 1.10 against MRAC (the cart-force-only model: 0.26); on
+    ``rough-terrain`` 3 of 8 riders still fall where the LQR drops none (a cart-force std of 300 N
+    brings that to 1 of 8 at 12–40 % more cost on ``step``, ``noise`` and ``push``).
 
     Parameters
     ----------

@@ -25,6 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 import segway_env
+from eval.adaptation import adaptation_gain, adaptation_markdown
 from eval.atomic import write_json, write_text
 from eval.frequency import FrequencyReport, analyse_agent
 from eval.metrics import CVAR_ALPHA, FALL_COST_RATE, METRIC_NAMES, summarize
@@ -116,6 +117,7 @@ class AgentResult:
     runs: dict[str, ScenarioRun | str] = field(default_factory=dict)
     frequency: FrequencyReport | None = None
     frequency_error: str | None = None
+    adaptation: dict[str, Any] | None = None
 
 
 @dataclass
@@ -245,6 +247,8 @@ def _document(agents: list[AgentResult], scenarios: list[Scenario], manifest: di
             "scenarios": scen,
             "frequency": a.frequency.summary() if a.frequency is not None else {"source": a.frequency_error},
         }
+        if a.adaptation is not None:
+            row["adaptation"] = a.adaptation
         rows.append(row)
     rows.sort(key=lambda r: (r["score"] is None, -(r["score"] or 0.0)))
     document: dict[str, Any] = _clean({"manifest": manifest, "rows": rows})
@@ -314,6 +318,7 @@ def run_leaderboard(
                         log(f"warning: {res.name} failed on {s.name}: {type(exc).__name__}: {exc}")
                 done += len(s.episodes) * round(s.duration / segway_env.DT)
                 bar.advance_to(done)
+            res.adaptation = adaptation_gain(agent, res.runs)
             if frequency:
                 bar.label = f"{res.name} / frequency analysis"
                 bar.redraw()
@@ -558,6 +563,7 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
                 ]
                 out.append(f"| {r['agent']} | " + " | ".join(cells) + " |")
     out += _sim_to_sim_section(rows, scen)
+    out += adaptation_markdown(rows)
     out += [
         "",
         "## Frequency analysis (linearised at the upright; margins at the plant input)",

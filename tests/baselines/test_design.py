@@ -118,7 +118,9 @@ def test_observer_poles_are_what_the_docstring_says() -> None:
     assert est.real.max() < reg.real.min()
     assert est.real.max() < 10.0 * reg.real.max()
     # The cart-force channel alone (the old noise model) leaves a mode at −1.59 ± 0.84j, not even 2× the dominant pair.
-    old = control.dlqe(agent.Ad, agent.Bd, OUTPUT_MATRIX, np.array([[100.0**2]]), np.diag(np.square(agent.noise_std)))[2]
+    old = control.dlqe(agent.Ad, agent.Bd, OUTPUT_MATRIX, np.array([[100.0**2]]), np.diag(np.square(agent.noise_std)))[
+        2
+    ]
     assert _continuous(old).real.max() > 2.0 * reg.real.max()
 
 

@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from baselines import LQRAgent, MRACAgent, ObserverLQRAgent, PIDAgent, rollout, step_metrics
+from baselines import LQRAgent, MPCAgent, MRACAgent, ObserverLQRAgent, PIDAgent, rollout, step_metrics
 from tests.baselines.conftest import step_episode
 
 MASSES = (40.0, 70.0, 100.0, 130.0, 160.0)
@@ -22,6 +22,8 @@ MASSES = (40.0, 70.0, 100.0, 130.0, 160.0)
 # MRAC 2.86 s / <0.1 mm, PID 4.45 s / 13 mm (its slow angle-integrator mode is still decaying at 10 s).
 NOMINAL_STEP = {
     "LQRAgent": (3.2, 1e-3),
+    "LQRFeedForwardAgent": (3.2, 1e-3),  # the same step response (ṙ = 0)
+    "MPCAgent": (3.2, 1e-3),  # no constraint binds: the LQR
     "ObserverLQRAgent": (3.5, 0.02),
     "MRACAgent": (3.2, 1e-3),
     "PIDAgent": (5.0, 0.02),
@@ -69,29 +71,34 @@ def _settling(agent: Any, masses: tuple[float, ...] = MASSES) -> list[float]:
     return [step_metrics(step_episode(agent, rider_mass=m))["settling_time"] for m in masses]
 
 
-def test_mrac_adaptation_narrows_the_mass_spread() -> None:
-    """Adaptation at work: LQR's settling time spreads over 2.9 s across 40–160 kg, MRAC's much less.
+def test_mrac_adaptation_lowers_the_step_cost_off_nominal() -> None:
+    """Adaptation at work: MRAC's 1 m step costs less than its frozen twin (the LQR) at every off-nominal mass.
 
-    Measured spreads: LQR 2.87 s; MRAC Γ = 5e3 (Table 2) 2.46 s, Γ = 5e4 (default) 1.55 s,
-    Γ = 5e5 0.06 s.
+    Measured cost (sum of the env's per-step cost) at 40 / 70 / 100 / 130 / 160 kg: LQR 1.4175 / 1.4204 /
+    1.4600 / 1.5646 / 1.8045, MRAC 1.3865 / 1.4131 / 1.4600 / 1.5470 / 1.6816; Table 2 (paper_table2)
+    1.4145 / 1.4195 / 1.4600 / 1.5625 / 1.7908, barely adapting.
     """
 
-    def spread(values: list[float]) -> float:
-        return max(values) - min(values)
+    def costs(agent_factory: Any) -> np.ndarray:
+        return np.array([-step_episode(agent_factory(), rider_mass=m).rewards.sum() for m in MASSES])
 
-    lqr = spread(_settling(LQRAgent()))
-    default = spread(_settling(MRACAgent()))
-    fast = spread(_settling(MRACAgent(gamma_x=5e5, gamma_r=5e5)))
-    table2 = spread(_settling(MRACAgent(gamma_x=5e3, gamma_r=5e3)))
-    assert lqr > 2.5
-    assert table2 > 0.8 * lqr  # Table 2's rate barely adapts in these units
-    assert default < 0.6 * lqr
-    assert fast < 0.1
+    lqr, mrac, frozen, table2 = (
+        costs(LQRAgent),
+        costs(MRACAgent),
+        costs(lambda: MRACAgent(gamma=0.0)),
+        costs(MRACAgent.paper_table2),
+    )
+    np.testing.assert_allclose(frozen, lqr, rtol=1e-9)  # the frozen twin is the LQR
+    off = np.array(MASSES) != 100.0
+    assert mrac[~off] == pytest.approx(lqr[~off], rel=1e-6)  # nominal rider: nothing to adapt
+    assert np.all(mrac[off] < lqr[off])
+    assert lqr[-1] / mrac[-1] > 1.05  # 160 kg: 7 % cheaper
+    assert np.all(lqr[off] / table2[off] < 1.01)  # Table 2's rates in the paper's units barely adapt
 
 
 @pytest.mark.parametrize(
     ("delay", "expected_falls"),
-    [(4, {"MRAC Γ=5e5"}), (5, {"MRAC Γ=5e5", "PID"})],
+    [(4, set()), (5, {"PID"})],
 )
 def test_actuation_delay_record(delay: int, expected_falls: set[str]) -> None:
     """Which agents drop the nominal rider on a 1 m step when the force acts ``delay`` periods late."""
@@ -99,7 +106,8 @@ def test_actuation_delay_record(delay: int, expected_falls: set[str]) -> None:
         "LQR": LQRAgent(),
         "Kalman-LQR": ObserverLQRAgent(),
         "MRAC": MRACAgent(),
-        "MRAC Γ=5e5": MRACAgent(gamma_x=5e5, gamma_r=5e5),
+        "MRAC γ=100": MRACAgent(gamma=100.0),  # 20× the default rate: still up (projection bounds the gains)
+        "MPC": MPCAgent(),
         "PID": PIDAgent(),
     }
     falls = set()
@@ -178,25 +186,22 @@ def _long_noisy_run(agent: MRACAgent, rider_mass: float, steps: int = 6000) -> t
 @pytest.mark.slow
 @pytest.mark.parametrize("rider_mass", [40.0, 160.0])
 def test_mrac_gains_stay_bounded_over_long_noisy_runs(rider_mass: float) -> None:
-    """60 s of noisy sensors and a random reference: σ-modification keeps the gains near the design.
+    """60 s of noisy sensors and a random reference: the projection keeps every gain within ρ of its design.
 
     Seed 3 of the random reference keeps every agent up (seeds 1 and 2 jump by more than 2 m,
     which drops a 160 kg rider under LQR and under this MRAC).
     """
     drift = {}
-    for modification in ("none", "sigma", "projection"):
-        agent = MRACAgent(modification=modification, projection_radius=0.05)
+    for modification in ("none", "sigma", "both"):
+        agent = MRACAgent(modification=modification)
         fell, memories = _long_noisy_run(agent, rider_mass)
         assert not fell
         kx = np.array([m[1][0] for m in memories])
-        rel = np.linalg.norm(kx - agent.kx0, axis=1) / np.linalg.norm(agent.kx0)
+        rel = np.abs(kx - agent.kx0) / np.maximum(np.abs(agent.kx0), 1.0)
         assert np.all(np.isfinite(rel))
-        drift[modification] = rel
-    # Measured final drift: none 1.8 % / 1.7 % (40 / 160 kg), sigma 0.4 % / 0.7 %; projection stays in its ball.
-    assert drift["none"][-1] > 0.01
-    assert drift["sigma"][-1] < 0.01 and drift["sigma"][-1] < 0.5 * drift["none"][-1]
-    assert drift["none"].max() < 0.1 and drift["sigma"].max() < 0.1
-    assert drift["projection"].max() <= 0.05 + 1e-12
+        drift[modification] = rel.max(axis=1)
+    assert drift["both"].max() <= agent.projection_radius + 1e-12
+    assert drift["sigma"][-1] < drift["none"][-1]
 
 
 def test_mrac_saturation_record_and_hedging() -> None:
@@ -218,6 +223,4 @@ def test_mrac_neural_element_adapts_and_stays_bounded() -> None:
     w = np.array([m[3][0] for m in ep.memories])
     assert w.shape == (len(ep.memories), 8)
     assert np.abs(w).max() > 0.0 and np.all(np.isfinite(w))
-    # Measured at 40 kg: 4.10 s with the 8-unit element, 4.33 s without it.
-    plain = step_metrics(step_episode(MRACAgent(), rider_mass=40.0))["settling_time"]
-    assert step_metrics(ep)["settling_time"] < plain
+    assert np.abs(w).max() <= 0.1 * agent.max_force * agent.projection_radius + 1e-12

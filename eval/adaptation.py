@@ -1,0 +1,96 @@
+"""Adaptation gain: what an adaptive agent's adaptation buys over its own frozen twin, per condition.
+
+For an agent with a ``frozen_twin()`` method (:class:`baselines.MRACAgent`: the same controller
+with every learning rate 0, i.e. the LQR), the gain on a condition is
+``J(frozen twin) / J(agent)``, both means over the same seeded episodes of that condition: above
+1 the adaptation lowers the tracking cost, below 1 it raises it. Measured on the scenarios where
+the rider differs from the design (:data:`ADAPTATION_SCENARIOS`); the summary is the geometric
+mean over the conditions whose rider mass is not the nominal one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from eval.runner import ScenarioRun, run_scenario
+from eval.scenarios import NOMINAL_MASS
+
+__all__ = ["ADAPTATION_SCENARIOS", "adaptation_gain", "adaptation_markdown"]
+
+#: Scenarios with a rider other than the design's: the mass sweep and the mid-episode mass step.
+ADAPTATION_SCENARIOS = ("mass-sweep", "mass-step")
+
+
+def _condition_costs(run: ScenarioRun) -> dict[str, tuple[float, float]]:
+    """Mean ``J`` and the (first episode's) rider mass of every condition, in episode order."""
+    costs: dict[str, list[float]] = {}
+    mass: dict[str, float] = {}
+    for ep in run.episodes:
+        costs.setdefault(ep.spec.condition, []).append(float(ep.metrics["J"]))
+        mass.setdefault(ep.spec.condition, float(ep.spec.rider_mass))
+    return {c: (float(np.mean(v)), mass[c]) for c, v in costs.items()}
+
+
+def adaptation_gain(agent: Any, runs: Mapping[str, ScenarioRun | str]) -> dict[str, Any] | None:
+    """Per-condition ``J_frozen / J_adaptive`` on the agent's own runs of :data:`ADAPTATION_SCENARIOS`.
+
+    ``None`` for an agent without ``frozen_twin()`` or without any of those runs. The frozen twin
+    is run here on exactly the scenarios (and seeds) of ``runs``.
+    """
+    make_twin = getattr(agent, "frozen_twin", None)
+    if not callable(make_twin):
+        return None
+    conditions: list[dict[str, Any]] = []
+    for name in ADAPTATION_SCENARIOS:
+        run = runs.get(name)
+        if not isinstance(run, ScenarioRun):
+            continue
+        frozen = _condition_costs(run_scenario(make_twin(), run.scenario))
+        for cond, (j_adaptive, mass) in _condition_costs(run).items():
+            j_frozen = frozen[cond][0]
+            conditions.append(
+                {
+                    "scenario": name,
+                    "condition": cond,
+                    "rider_mass": mass,
+                    "J_frozen": j_frozen,
+                    "J_adaptive": j_adaptive,
+                    "gain": j_frozen / j_adaptive,
+                }
+            )
+    if not conditions:
+        return None
+    # mass-step starts at the nominal rider and changes it: every one of its conditions is off-nominal.
+    off = [c["gain"] for c in conditions if c["scenario"] == "mass-step" or c["rider_mass"] != NOMINAL_MASS]
+    summary = math.exp(float(np.mean(np.log(off)))) if off else None
+    return {"summary": summary, "conditions": conditions}
+
+
+def adaptation_markdown(rows: list[dict[str, Any]]) -> list[str]:
+    """The board's "Adaptation gain" section for every row with an ``adaptation`` entry (else nothing)."""
+    rows = [r for r in rows if r.get("adaptation")]
+    if not rows:
+        return []
+    out = [
+        "",
+        "## Adaptation gain: J(frozen twin) / J(adaptive), per condition",
+        "",
+        "The frozen twin is the same agent with its learning rates at 0 (for MRAC: the LQR). Above 1 the "
+        "adaptation lowers the cost; summary: geometric mean over the off-nominal conditions.",
+        "",
+        "| agent | scenario | condition | J frozen | J adaptive | gain |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        for c in r["adaptation"]["conditions"]:
+            out.append(
+                f"| {r['agent']} | {c['scenario']} | {c['condition']} | {c['J_frozen']:.4g} | "
+                f"{c['J_adaptive']:.4g} | {c['gain']:.3f} |"
+            )
+        summary = r["adaptation"]["summary"]
+        out.append(f"| {r['agent']} | **summary** | off-nominal | | | **{summary:.3f}** |")
+    return out
