@@ -47,6 +47,11 @@ def check_nonnegative(name: str, value: object, unit: str) -> float:
     return v
 
 
+def check_force_limit(force_limit: object, max_force: float) -> float:
+    """The actuator limit an agent plans or hedges against, N: ``max_force`` if ``None``, never above it."""
+    return max_force if force_limit is None else min(check_positive("force_limit", force_limit, "N"), max_force)
+
+
 def check_params(params: object) -> SegwayParams:
     """Return the nominal parameters (Table 1 if ``None``); anything but a :class:`SegwayParams` is an error."""
     if params is None:

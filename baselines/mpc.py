@@ -15,6 +15,7 @@ from baselines._common import (
     ClassicalAgent,
     FloatArray,
     State,
+    check_force_limit,
     check_positive,
 )
 from baselines.lqr import LQRAgent
@@ -118,11 +119,7 @@ class MPCAgent(ClassicalAgent):
         self.params = self.lqr.params
         self.K, self.Ad, self.Bd, self.Q, self.R = self.lqr.K, self.lqr.Ad, self.lqr.Bd, self.lqr.Q, self.lqr.R
         self.horizon = _check_horizon(horizon)
-        self.force_limit = (
-            self.max_force
-            if force_limit is None
-            else min(check_positive("force_limit", force_limit, "N"), self.max_force)
-        )
+        self.force_limit = check_force_limit(force_limit, self.max_force)
         self.tilt_limit = check_positive("tilt_limit", tilt_limit, "rad")
         self.tilt_penalty = check_positive("tilt_penalty", tilt_penalty, "(cost per rad²)")
         P, _, _ = control.dare(self.Ad, self.Bd, self.Q, self.R)

@@ -16,6 +16,7 @@ from baselines._common import (
     ClassicalAgent,
     FloatArray,
     State,
+    check_force_limit,
     check_matrix,
     check_nonnegative,
     check_positive,
@@ -211,11 +212,7 @@ class MRACAgent(ClassicalAgent):
             raise TypeError(f"seed must be an integer, got {seed!r}")
 
         #: Actuator limit the reference model is hedged against, N (``max_force`` unless told a lower one).
-        self.force_limit = (
-            self.max_force
-            if force_limit is None
-            else min(check_positive("force_limit", force_limit, "N"), self.max_force)
-        )
+        self.force_limit = check_force_limit(force_limit, self.max_force)
         self.A, self.B = linearize(self.params)
         #: Baseline gain, :class:`LQRAgent`'s ``dlqr`` gain, N per unit of ``[m, m/s, rad, rad/s]``, shape (1, 4).
         self.K: FloatArray = self.lqr.K
