@@ -79,6 +79,15 @@ class MPCAgent(ClassicalAgent):
     / max_force``, discrete at ``dt``), which is what the controller is wherever no constraint is
     active.
 
+    Measured
+    --------
+    ``tilt`` scenario (hold ``r = 0`` from ±0.2, ±0.3, ±0.35 rad; 6000 control steps): 106 rows
+    needed a QP (the ±500 N limit binds in the first periods from ±0.35 rad), 2.3 ms per solve on
+    average, p95 6.0 ms (load average ≈ 5 on 2 cores); no fall; the cost equals the LQR's to four
+    digits. The 175 N of the ``saturation`` scenario is not told to any agent: there the MPC is the
+    clipped LQR unless built with ``force_limit=175.0``. ``tilt_penalty`` 10⁴ instead of 100 made
+    OSQP's iterations 5× as many.
+
     Parameters
     ----------
     params, max_force, dt, weights
@@ -91,7 +100,7 @@ class MPCAgent(ClassicalAgent):
         Soft limit on ``|θ_k|``, k = 1…N, rad (default 0.4; the env's fall angle is 0.6).
     tilt_penalty : float
         Weight ``ρ`` of the tilt slack, cost units per rad² per step (default 100; the env's tilt
-        weight is 1). Heavier weights make OSQP's ADMM iterations grow (1e4: about 5× the time).
+        weight is 1).
     """
 
     env_id: ClassVar[str] = "Segway-v0"

@@ -340,9 +340,9 @@ def _observer(out: Path, claims: list[Claim]) -> None:
 def _mrac_sine(out: Path, claims: list[Claim]) -> None:
     """Figs. 15–16: MRAC on a 1 m, 1 rad/s sinusoid, riders of 40, 100 and 160 kg.
 
-    Drawn with Γ = 5·10⁵, the rate at which the convergence the paper describes is visible within
-    10 s; the model-following error of Table 2's 5·10³ and of the agent's default 5·10⁴ is reported
-    beside it (see :class:`baselines.MRACAgent` on the scaling and on the delay fragility of 5·10⁵).
+    Drawn with the paper's pure law (:meth:`baselines.MRACAgent.paper_table2`) at Γ = 5·10⁵, the
+    rate at which the convergence the paper describes is visible within 10 s; the model-following
+    error of Table 2's 5·10³ and of the agent's default robust law is reported beside it.
     """
     import matplotlib.pyplot as plt
 
@@ -353,7 +353,7 @@ def _mrac_sine(out: Path, claims: list[Claim]) -> None:
     err_table2: dict[float, float] = {}
     err_default: dict[float, float] = {}
     for j, mass in enumerate(masses):
-        ep = _step_env(MRACAgent(gamma_x=FAST_RATE, gamma_r=FAST_RATE), mass, reference="sine")
+        ep = _step_env(MRACAgent.paper_table2(gamma_x=FAST_RATE, gamma_r=FAST_RATE), mass, reference="sine")
         sm = np.array([mem[0][0] for mem in ep.memories])  # memories[k][0]: s_m at the time of states[k + 1]
         e = ep.states[1:] - sm
         t = ep.time[1:]
@@ -393,7 +393,7 @@ def _mrac_sine(out: Path, claims: list[Claim]) -> None:
     _save(fig, out / FIGURES[4])
     txt = "; ".join(
         f"{m:.0f} kg: {100 * err_first[m]:.1f} cm → {100 * err_last[m]:.1f} cm (last 2 s with Table 2's 5e3: "
-        f"{100 * err_table2[m]:.1f} cm, with the default 5e4: {100 * err_default[m]:.1f} cm)"
+        f"{100 * err_table2[m]:.1f} cm, with the agent's default: {100 * err_default[m]:.1f} cm)"
         for m in masses
     )
     off = [m for m in masses if m != 100.0]
@@ -409,7 +409,8 @@ def _mrac_sine(out: Path, claims: list[Claim]) -> None:
                 "; with Table 2's 5·10³ in this scaling the error does not shrink within 10 s",
                 "; Table 2's 5·10³ does as well",
             )
-            + "; 5·10⁵ falls under a 30 ms actuation delay, so the agent's default is 5·10⁴",
+            + "; the paper's pure law at 5·10⁵ is fragile to unmodelled delay, so the agent's default is a "
+            "robust law (normalised, dead zone, projection; see MRACAgent)",
         )
     )
 

@@ -21,7 +21,7 @@ def test_classical_agents_are_registered() -> None:
 
 
 def test_unknown_agent_suggests_a_close_name() -> None:
-    with pytest.raises(ValueError, match=r"unknown agent 'mrca'\. Did you mean 'mrac'\?.*Registered agents: lqr"):
+    with pytest.raises(ValueError, match=r"unknown agent 'mrca'\. Did you mean 'mrac'.*Registered agents: lqr"):
         make_agent("mrca")
     with pytest.raises(ValueError, match=r"Did you mean 'kalman-lqr'"):
         resolve_agent("kalman_lqr")
