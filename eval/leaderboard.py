@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import segway_env
+from eval.adaptation import adaptation_gain
 from eval.atomic import write_json, write_text
 from eval.board import LIMITS, AgentResult, Board, build_document, manifest
 from eval.frequency import analyse_agent
@@ -40,7 +41,7 @@ __all__ = [
 ]
 
 #: The classical agents (the reference agent MRAC among them) and the sanity probes.
-DEFAULT_AGENTS: tuple[str, ...] = ("lqr", "kalman-lqr", "mrac", "pid", "balance-only", "zero-force")
+DEFAULT_AGENTS: tuple[str, ...] = ("lqr", "lqr-ff", "mpc", "kalman-lqr", "mrac", "pid", "balance-only", "zero-force")
 
 
 def _one_torch_thread() -> None:
@@ -107,8 +108,9 @@ def run_leaderboard(
     try:
         bar.label = f"{len(built)} agents x {len(scen)} scenarios"
         runs = run_batch(built, scen, progress=bar.update)
-        for res, r in zip(results, runs, strict=True):
+        for res, r, agent in zip(results, runs, built, strict=True):
             res.runs = {s.name: r[s.name] for s in scen}
+            res.adaptation = adaptation_gain(agent, res.runs)
             for s in scen:
                 msg = r[s.name]
                 if isinstance(msg, str) and not msg.startswith("n/a: scenario") and log is not None:

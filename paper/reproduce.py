@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import segway_env  # noqa: F401 - registers the env ids
-from baselines import LQRAgent, closed_loop, step_metrics
+from baselines import LQRAgent, LQRFeedForwardAgent, closed_loop, step_metrics
 from eval.cli_checks import OutputPathError, prepare_output_dir
 from eval.frequency import hinf_norm, reference_transfer
 from paper.common import FIGURES, MASSES, Claim
@@ -216,9 +216,10 @@ def _bode(out: Path, claims: list[Claim]) -> None:
     ax[0, 1].legend(fontsize=8)
     _save(fig, out / FIGURES[5])
     worst = max(norms_x, key=lambda k: norms_x[k])
-    # The paper's loop (Eq. 56, B_m = B K_r) feeds the position reference only; the agent also feeds
-    # the reference rate forward, and the leaderboard reports that loop: give both numbers.
-    with_rate = hinf_norm(reference_transfer(closed_loop(agent, SegwayParams(m=100.0))[["x"], ["r", "r_dot"]]))
+    # The paper's loop (Eq. 56, B_m = B K_r) feeds the position reference only, as LQRAgent (Eq. 59) does;
+    # the lqr-ff row also feeds the reference rate forward: give its number beside.
+    ff = LQRFeedForwardAgent()
+    with_rate = hinf_norm(reference_transfer(closed_loop(ff, SegwayParams(m=100.0))[["x"], ["r", "r_dot"]]))
     claims.append(
         Claim(
             "§6.1, Fig. 17",
@@ -250,7 +251,7 @@ def _bode(out: Path, claims: list[Claim]) -> None:
             "‖T_rx‖∞ = "
             + ", ".join(f"{m:.0f} kg: {norms_x[m]:.4f}" for m in MASSES)
             + " (control.norm, method='scipy'), position reference only as in Eq. 56; ‖T_rθ‖∞ ≤ "
-            + f"{max(norms_t.values()):.3f} rad/m. With the agent's ṙ feed-forward (the loop on the leaderboard) "
+            + f"{max(norms_t.values()):.3f} rad/m. With lqr-ff's ṙ feed-forward "
             + f"‖T_rx‖∞ = {with_rate:.2f} at 100 kg: the sine is amplified, not just passed",
             _verdict(
                 norms_x[worst] < 1.0,
