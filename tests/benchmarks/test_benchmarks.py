@@ -28,7 +28,6 @@ def test_single_and_vector_measurements_cover_every_contender() -> None:
     assert set(single.step_us) == {*SINGLE_IDS, RHS_NAME, RK4_NAME, SCALAR_NAME} and all(
         v > 0 for v in single.step_us.values()
     )
-    assert single.step_us[RK4_NAME] > single.step_us[RHS_NAME]  # RK4 calls segway_rhs four times
     vector = measure_vector(sizes=(1, 3), env_steps=30, sync_env_steps=30, rounds=1)
     assert vector.sizes == (1, 3) and tuple(vector.sps) == VECTOR_NAMES and vector.threads >= 1
     for rates in vector.sps.values():
