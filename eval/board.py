@@ -58,6 +58,8 @@ class AgentResult:
     runs: dict[str, ScenarioRun | str] = field(default_factory=dict)
     frequency: FrequencyReport | None = None
     frequency_error: str | None = None
+    #: :func:`eval.adaptation.adaptation_gain` of an agent with a frozen twin (MRAC), else ``None``.
+    adaptation: dict[str, Any] | None = None
 
 
 @dataclass
@@ -211,6 +213,8 @@ def build_document(agents: list[AgentResult], scenarios: list[Scenario], manifes
             "scenarios": scen,
             "frequency": a.frequency.summary() if a.frequency is not None else {"source": a.frequency_error},
         }
+        if a.adaptation is not None:
+            row["adaptation"] = a.adaptation
         rows.append(row)
     rows.sort(key=lambda r: (r["score"] is None, -(r["score"] or 0.0)))
     resolved: dict[str, Any] = {
