@@ -34,12 +34,15 @@ class ZooEntry:
     env_id: str
     seed: int = 0
     overrides: dict[str, Any] = field(default_factory=dict)
+    #: ``segway-train`` (one seed, then :func:`export`) or ``train.ars`` (three seeds, median shipped).
+    trainer: str = "segway-train"
 
 
 ZOO = (
     ZooEntry("ppo", "ppo", "Segway-v0"),
     ZooEntry("sac", "sac", "Segway-v0"),
     ZooEntry("sac-history", "sac", "SegwayMeasured-v0"),
+    ZooEntry("ars-linear", "ars-linear", "Segway-v1", trainer="train.ars"),
 )
 _FILES = ("run.json", "config.yaml", "training_curve.png", "evaluations.json")
 
@@ -121,6 +124,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.only and entry.name not in args.only:
             continue
         run_dir = args.runs / entry.name
+        if entry.trainer == "train.ars":  # seeds 0-2, median by validation shipped (agents/zoo/RECIPE.md)
+            from train.ars import main as ars_main
+
+            ship = ["--ship-only"] if args.export_only else []
+            ars_main(
+                ["--seeds", "0", "1", "2", "--iterations", "60", "--out", str(run_dir), "--name", entry.name, *ship]
+            )
+            continue
         if not args.export_only:
             cfg = load_config(entry.algo, entry.env_id).with_overrides(**entry.overrides)
             resume = (run_dir / "checkpoints").is_dir() and not (run_dir / "run.json").exists()

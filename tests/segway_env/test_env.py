@@ -21,6 +21,7 @@ IDS = ["Segway-v0", "SegwayMeasured-v0"]
 def test_gymnasium_check_env_without_warnings(env_id: str) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=r".*Segway\w*-v0 is out of date")  # v1 exists; v0 is not deprecated
         gym_check_env(gym.make(env_id).unwrapped)
 
 
@@ -30,6 +31,7 @@ def test_sb3_check_env_without_warnings(env_id: str) -> None:
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=r".*Segway\w*-v0 is out of date")  # v1 exists; v0 is not deprecated
         check_env(gym.make(env_id), warn=True)
 
 

@@ -77,6 +77,7 @@ def test_single_env_passes_sb3_check_env_without_warnings(env_id: str) -> None:
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=r".*Segway\w*-v0 is out of date")  # v1 exists; v0 is not deprecated
         check_env(gym.make(env_id).unwrapped, warn=True)
 
 

@@ -138,8 +138,10 @@ def test_config_validation() -> None:
         TrainConfig(algo="ppo", env_id="Segway-v0", n_timesteps=10, n_envs=0)
     with pytest.raises(ValueError, match="set by segway-train itself"):
         TrainConfig(algo="ppo", env_id="Segway-v0", n_timesteps=10, hyperparams={"seed": 3})
-    with pytest.raises(ValueError, match=r"no entry for env id .Segway-v1.; entries: .*did you mean .Segway-v0."):
-        load_config("ppo", "Segway-v1")
+    with pytest.raises(
+        ValueError, match=r"no entry for env id .SegwayMeasured-v1.; entries: .*did you mean .SegwayMeasured-v0."
+    ):
+        load_config("ppo", "SegwayMeasured-v1")
     with pytest.raises(ValueError, match="activation_fn must be one of"):
         TrainConfig(algo="ppo", env_id="Segway-v0", n_timesteps=10, policy_kwargs={"activation_fn": "swish"})
     with pytest.raises(ValueError, match="'lin_<number>'"):
