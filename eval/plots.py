@@ -85,33 +85,45 @@ def _sweep_runs(board: Board) -> list[tuple[str, ScenarioRun]]:
     return [(a.name, r) for a in board.agents if isinstance(r := a.runs.get("mass-sweep"), ScenarioRun)]
 
 
+#: Agents per row of the step-envelope figure (each agent gets a position and a tilt panel).
+_ENVELOPE_COLUMNS = 4
+
+
 def plot_step_envelopes(board: Board, path: Path) -> Path | None:
-    """Per agent: cart position and tilt of the 1 m step at every rider mass, with their envelope."""
+    """Per agent: cart position and tilt of the 1 m step at every rider mass, with their envelope.
+
+    Agents fill a grid of :data:`_ENVELOPE_COLUMNS` columns, two panel rows (x, θ) per agent row;
+    one legend entry per rider mass (its first seed), since the seeds of a mass share its colour.
+    """
     runs = _sweep_runs(board)
     if not runs:
         return None
-    fig, axes = plt.subplots(2, len(runs), figsize=(4.2 * len(runs), 6.5), squeeze=False, sharex=True)
+    n_cols = min(_ENVELOPE_COLUMNS, len(runs))
+    n_rows = math.ceil(len(runs) / n_cols)
+    fig, axes = plt.subplots(2 * n_rows, n_cols, figsize=(4.4 * n_cols, 5.6 * n_rows), squeeze=False, sharex=True)
     for j, (name, run) in enumerate(runs):
         eps = [e for e in run.episodes if e.spec.condition.startswith("step")]
         masses = [e.spec.rider_mass for e in eps]
         colours = _mass_colours(masses)
+        falls = sum(e.trajectory.fell for e in eps)
+        grid_row, col = divmod(j, n_cols)
         for row, (idx, label) in enumerate(((0, "cart position x (m)"), (2, "tilt θ (rad)"))):
-            ax = axes[row, j]
+            ax = axes[2 * grid_row + row, col]
             t_common = eps[0].trajectory.time if eps else np.zeros(0)
             stack = []
+            labelled: set[float] = set()
             for e, c in zip(eps, colours, strict=True):
                 tr = e.trajectory
-                style = "-" if e.spec.in_training_range else "--"
+                mass = e.spec.rider_mass
                 ax.plot(
                     tr.time,
                     tr.state[:, idx],
-                    style,
+                    "-" if e.spec.in_training_range else "--",
                     color=c,
                     lw=1.0,
-                    label=f"{e.spec.rider_mass:g} kg"
-                    + ("" if e.spec.in_training_range else " (out)")
-                    + (" FELL" if tr.fell else ""),
+                    label=None if mass in labelled else f"{mass:g} kg" + ("" if e.spec.in_training_range else " (out)"),
                 )
+                labelled.add(mass)
                 if not tr.fell and tr.time.size == t_common.size:
                     stack.append(tr.state[:, idx])
             if stack:
@@ -119,12 +131,17 @@ def plot_step_envelopes(board: Board, path: Path) -> Path | None:
                 ax.fill_between(t_common, s.min(0), s.max(0), color="grey", alpha=0.25, lw=0, label="envelope")
             if row == 0:
                 ax.axhline(1.0, color="k", lw=0.6, ls=":")
-                ax.set_title(f"{name}: 1 m step across rider masses")
-                ax.legend(fontsize=6, ncol=2)
+                ax.set_title(f"{name}: 1 m step" + (f" ({falls} of {len(eps)} fell)" if falls else ""), fontsize=10)
+                if j == 0:
+                    ax.legend(fontsize=6, ncol=2)
             else:
                 ax.set_xlabel("time (s)")
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
+    for j in range(len(runs), n_rows * n_cols):
+        grid_row, col = divmod(j, n_cols)
+        axes[2 * grid_row, col].set_visible(False)
+        axes[2 * grid_row + 1, col].set_visible(False)
     fig.tight_layout()
     return _save(fig, path)
 
