@@ -11,17 +11,17 @@ layout is :data:`eval.schema.LEADERBOARD_SCHEMA`.
 from __future__ import annotations
 
 import os
-import sys
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import BrokenExecutor
 from pathlib import Path
 from typing import Any
 
 import segway_env
 from eval.atomic import write_json, write_text
 from eval.board import LIMITS, AgentResult, Board, build_document, manifest
-from eval.frequency import analyse_agent
 from eval.markdown import board_csv, board_markdown
+from eval.pool import FrequencyOutcome, analyse, analyse_spec, executor, one_torch_thread
 from eval.progress import Progress
 from eval.registry import REFERENCE_AGENT, agent_env_id, agent_name, agent_names, resolve_agent
 from eval.runner import run_batch
@@ -43,18 +43,6 @@ __all__ = [
 DEFAULT_AGENTS: tuple[str, ...] = ("lqr", "kalman-lqr", "mrac", "pid", "balance-only", "zero-force")
 
 
-def _one_torch_thread() -> None:
-    """Run learned policies' inference on one thread (when torch is loaded at all).
-
-    The board calls each policy on batches of a few hundred rows, where torch's thread pool only
-    adds synchronisation: on this 2-core machine under load, a SAC ``predict`` on 350 rows took
-    26 ms with 2 threads and 3.3 ms with 1 (measured 2026-12-16, load average about 7).
-    """
-    torch = sys.modules.get("torch")
-    if torch is not None:
-        torch.set_num_threads(1)
-
-
 def run_leaderboard(
     agents: Sequence[Any] | None = None,
     scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
@@ -64,6 +52,7 @@ def run_leaderboard(
     progress: bool = True,
     argv: Sequence[str] | None = None,
     log: Callable[[str], None] | None = None,
+    workers: int = 2,
 ) -> Board:
     """Evaluate ``agents`` on ``scenarios`` and score them against MRAC.
 
@@ -85,13 +74,19 @@ def run_leaderboard(
         The command line, recorded in the manifest.
     log : callable, optional
         Receives warnings (an agent that failed a scenario).
+    workers : int
+        Processes to use. 0 or 1: everything in this one. ``n >= 2``: the rollouts here while
+        ``n - 1`` ``spawn`` workers (:mod:`eval.pool`) run the frequency analyses of the agents given
+        by a string spec (agent objects are analysed here after the rollouts). The results are the
+        same either way.
     """
+    _check_workers(workers)
     start = time.perf_counter()
     specs = list(agent_names() if agents is None else agents)
     if not any(s == REFERENCE_AGENT for s in specs if isinstance(s, str)):
         specs.append(REFERENCE_AGENT)
     built = [resolve_agent(s) for s in specs]
-    _one_torch_thread()
+    one_torch_thread()
     names = [
         agent_name(a) if not isinstance(s, str) or s.endswith(".zip") or ":" in s else s
         for s, a in zip(specs, built, strict=True)
@@ -104,7 +99,11 @@ def run_leaderboard(
     results = [AgentResult(n, agent_env_id(a)) for n, a in zip(names, built, strict=True)]
     total = sum(len(s.episodes) * round(s.duration / segway_env.DT) for s in scen) * len(built)
     bar = Progress(total, enabled=progress)
+    pool = executor(workers - 1) if frequency and workers >= 2 else None
     try:
+        futures = {
+            i: pool.submit(analyse_spec, s) for i, s in enumerate(specs) if pool is not None and isinstance(s, str)
+        }
         bar.label = f"{len(built)} agents x {len(scen)} scenarios"
         runs = run_batch(built, scen, progress=bar.update)
         for res, r in zip(results, runs, strict=True):
@@ -114,30 +113,48 @@ def run_leaderboard(
                 if isinstance(msg, str) and not msg.startswith("n/a: scenario") and log is not None:
                     log(f"warning: {res.name} failed on {s.name}: {msg}")
         if frequency:
-            for res, agent in zip(results, built, strict=True):
+            for i, (res, agent) in enumerate(zip(results, built, strict=True)):
                 bar.label = f"{res.name} / frequency analysis"
                 bar.redraw()
-                try:
-                    res.frequency = analyse_agent(agent)
-                except Exception as exc:
-                    res.frequency_error = f"n/a: {type(exc).__name__}: {exc}"
-                    if log is not None:
-                        log(f"warning: frequency analysis of {res.name} failed: {exc}")
+                outcome: FrequencyOutcome | None = None
+                if i in futures:
+                    try:
+                        outcome = futures[i].result()
+                    except BrokenExecutor:  # a worker died (killed, out of memory): analyse here instead
+                        outcome = None
+                outcome = analyse(agent) if outcome is None else outcome
+                res.frequency, res.frequency_error = outcome
+                if res.frequency_error is not None and log is not None:
+                    log(f"warning: frequency analysis of {res.name} failed: {res.frequency_error}")
     finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
         bar.close()
     wall = time.perf_counter() - start
     man = manifest(results, scen, wall, argv)
     return Board(results, scen, build_document(results, scen, man), wall)
 
 
+def _check_workers(workers: int) -> None:
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 0:
+        raise ValueError(f"workers must be an int >= 0 (0 or 1: one process), got {workers!r}")
+
+
 def write_board(
-    board: Board, out_dir: str | os.PathLike[str], *, plots: bool = True, title: str = "segway-gym leaderboard"
+    board: Board,
+    out_dir: str | os.PathLike[str],
+    *,
+    plots: bool = True,
+    title: str = "segway-gym leaderboard",
+    workers: int = 2,
 ) -> list[Path]:
     """Write ``LEADERBOARD.md``, ``leaderboard.csv``, ``leaderboard.json`` and the plots; return the paths.
 
     Plots come first and the Markdown last, each file atomically, so an interrupted run leaves
-    either the previous complete files or none.
+    either the previous complete files or none. With ``workers >= 2`` the per-agent Bode figures
+    are drawn by that many ``spawn`` workers (:mod:`eval.pool`) while this process draws the rest.
     """
+    _check_workers(workers)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
@@ -145,9 +162,14 @@ def write_board(
     if plots:
         from eval.plots import write_plots
 
-        for p in write_plots(board, out):
-            written.append(p)
-            plot_names.append(p.name)
+        pool = executor(workers) if workers >= 2 else None
+        try:
+            for p in write_plots(board, out, pool):
+                written.append(p)
+                plot_names.append(p.name)
+        finally:
+            if pool is not None:
+                pool.shutdown(cancel_futures=True)
     written.append(write_json(out / "leaderboard.json", board.document))
     written.append(write_text(out / "leaderboard.csv", board_csv(board.document)))
     written.append(write_text(out / "LEADERBOARD.md", board_markdown(board, plot_names, title)))

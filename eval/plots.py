@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import io
 import math
+from concurrent.futures import Executor
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -18,13 +20,14 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from eval.atomic import write_bytes
+from eval.frequency import FrequencyReport
 from eval.runner import ScenarioRun
 from eval.scenarios import SINE_AMPLITUDE, SLOW_SINE_OMEGA, TRAINING_RANGE
 
 if TYPE_CHECKING:
     from eval.board import Board
 
-__all__ = ["write_plots"]
+__all__ = ["BodeJob", "bode_job", "draw_bode", "plot_bode", "write_plots"]
 
 
 def _save(fig: Figure, path: Path) -> Path:
@@ -156,12 +159,50 @@ def plot_mass_sweep(board: Board, path: Path) -> Path | None:
     return _save(fig, path)
 
 
-def plot_bode(board: Board, agent_index: int, path: Path) -> Path | None:
-    """Bode overlay of T_x and T_θ across rider masses for one agent, with the empirical sine response."""
+@dataclass(frozen=True)
+class BodeJob:
+    """What one Bode figure needs (picklable, so a worker process can draw it).
+
+    ``sine`` holds the ``sine`` scenario's finite empirical points as
+    ``(ω, amplitude ratio, phase lag, tilt gain)``.
+    """
+
+    name: str
+    report: FrequencyReport
+    sine: tuple[tuple[float, float, float, float], ...]
+
+
+def bode_job(board: Board, agent_index: int) -> BodeJob | None:
+    """The :class:`BodeJob` of one agent, or ``None`` when it has no frequency curves."""
     a = board.agents[agent_index]
     rep = a.frequency
     if rep is None or not rep.points:
         return None
+    points: list[tuple[float, float, float, float]] = []
+    sine = a.runs.get("sine")
+    if isinstance(sine, ScenarioRun):
+        for e in sine.episodes:
+            if math.isfinite(float(e.metrics["amplitude_ratio"])):
+                points.append(
+                    (
+                        float(e.spec.reference.omega),  # type: ignore[attr-defined]
+                        float(e.metrics["amplitude_ratio"]),
+                        float(e.metrics["phase_lag"]),
+                        float(e.metrics["tilt_gain"]),
+                    )
+                )
+    return BodeJob(a.name, rep, tuple(points))
+
+
+def plot_bode(board: Board, agent_index: int, path: Path) -> Path | None:
+    """Bode overlay of T_x and T_θ across rider masses for one agent, with the empirical sine response."""
+    job = bode_job(board, agent_index)
+    return None if job is None else draw_bode(job, path)
+
+
+def draw_bode(job: BodeJob, path: Path) -> Path:
+    """Draw and write the Bode figure of ``job`` (see :func:`plot_bode`)."""
+    rep = job.report
     fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
     masses = [p.rider_mass for p in rep.points]
     colours = _mass_colours(masses)
@@ -174,27 +215,22 @@ def plot_bode(board: Board, agent_index: int, path: Path) -> Path | None:
                 continue
             axes[0, col].semilogx(rep.omega, 20 * np.log10(np.maximum(mag, 1e-12)), style, color=c, lw=lw, label=label)
             axes[1, col].semilogx(rep.omega, ph, style, color=c, lw=lw)
-    sine = a.runs.get("sine")
-    if isinstance(sine, ScenarioRun):
-        om, ratio, lag, tg = [], [], [], []
-        for e in sine.episodes:
-            if math.isfinite(float(e.metrics["amplitude_ratio"])):
-                om.append(e.spec.reference.omega)  # type: ignore[attr-defined]
-                ratio.append(float(e.metrics["amplitude_ratio"]))
-                lag.append(float(e.metrics["phase_lag"]))
-                tg.append(float(e.metrics["tilt_gain"]))
-        if om:
-            # Draw each simulated phase on the branch (±360°) nearest the linear curve at the nominal mass.
-            nominal = min(rep.points, key=lambda p: abs(p.rider_mass - 100.0))
-            phase = -np.asarray(lag)
-            if nominal.phase_x is not None:
-                curve = np.interp(om, rep.omega, nominal.phase_x)
-                phase = phase + 360.0 * np.round((curve - phase) / 360.0)
-            axes[0, 0].semilogx(om, 20 * np.log10(ratio), "kD", ms=6, label="simulated sine (100 kg)")
-            axes[1, 0].semilogx(om, phase, "kD", ms=6)
-            axes[0, 1].semilogx(om, 20 * np.log10(tg), "kD", ms=6, label="simulated sine (100 kg)")
-    axes[0, 0].set_title(f"{a.name}: T(r → x) across masses ({rep.source})")
-    axes[0, 1].set_title(f"{a.name}: T(r → θ) across masses")
+    if job.sine:
+        om = [q[0] for q in job.sine]
+        ratio = [q[1] for q in job.sine]
+        lag = [q[2] for q in job.sine]
+        tg = [q[3] for q in job.sine]
+        # Draw each simulated phase on the branch (±360°) nearest the linear curve at the nominal mass.
+        nominal = min(rep.points, key=lambda p: abs(p.rider_mass - 100.0))
+        phase = -np.asarray(lag)
+        if nominal.phase_x is not None:
+            curve = np.interp(om, rep.omega, nominal.phase_x)
+            phase = phase + 360.0 * np.round((curve - phase) / 360.0)
+        axes[0, 0].semilogx(om, 20 * np.log10(ratio), "kD", ms=6, label="simulated sine (100 kg)")
+        axes[1, 0].semilogx(om, phase, "kD", ms=6)
+        axes[0, 1].semilogx(om, 20 * np.log10(tg), "kD", ms=6, label="simulated sine (100 kg)")
+    axes[0, 0].set_title(f"{job.name}: T(r → x) across masses ({rep.source})")
+    axes[0, 1].set_title(f"{job.name}: T(r → θ) across masses")
     axes[0, 0].set_ylabel("|T_x| (dB)")
     axes[0, 1].set_ylabel("|T_θ| (dB, rad/m)")
     axes[1, 0].set_ylabel("phase (deg)")
@@ -213,13 +249,21 @@ def _slug(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
 
 
-def write_plots(board: Board, out: Path) -> list[Path]:
-    """Write every plot of ``board`` into ``out``; return the paths written."""
+def write_plots(board: Board, out: Path, pool: Executor | None = None) -> list[Path]:
+    """Write every plot of ``board`` into ``out``; return the paths written (always in the same order).
+
+    With ``pool`` (:func:`eval.pool.executor`) the Bode figures are drawn in its workers while this
+    process draws the board-wide figures.
+    """
+    jobs = [(j, out / f"bode_{_slug(a.name)}.png") for i, a in enumerate(board.agents) if (j := bode_job(board, i))]
+    futures = [pool.submit(draw_bode, j, p) for j, p in jobs] if pool is not None else []
     paths: list[Path | None] = [
         plot_scores(board, out / "scores.png"),
         plot_step_envelopes(board, out / "step_envelopes.png"),
         plot_mass_sweep(board, out / "mass_sweep.png"),
     ]
-    for i, a in enumerate(board.agents):
-        paths.append(plot_bode(board, i, out / f"bode_{_slug(a.name)}.png"))
+    if pool is not None:
+        paths.extend(f.result() for f in futures)
+    else:
+        paths.extend(draw_bode(j, p) for j, p in jobs)
     return [p for p in paths if p is not None]

@@ -124,11 +124,16 @@ def test_a_board_interrupted_midway_keeps_only_complete_files(
 
     monkeypatch.setattr(plots, "plot_mass_sweep", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        write_board(board, tmp_path)
-    names = sorted(p.name for p in tmp_path.iterdir())
+        write_board(board, tmp_path / "serial", workers=0)
+    names = sorted(p.name for p in (tmp_path / "serial").iterdir())
     assert names == ["scores.png", "step_envelopes.png"]  # written whole before the interruption
-    for n in names:
-        assert (tmp_path / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # With workers the Bode figures drawn meanwhile may be there too, but only whole PNGs, no tables.
+    with pytest.raises(KeyboardInterrupt):
+        write_board(board, tmp_path / "parallel", workers=2)
+    files = sorted((tmp_path / "parallel").iterdir())
+    assert {"scores.png", "step_envelopes.png"} <= {p.name for p in files}
+    for p in [*files, *(tmp_path / "serial").iterdir()]:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", p.name
 
 
 def test_cli_errors_are_helpful(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
