@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from eval.adaptation import adaptation_markdown
 from eval.board import Board
 from eval.metrics import METRIC_NAMES
 from eval.scenarios import TRAINING_RANGE
@@ -301,6 +302,7 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
                 ]
                 out.append(f"| {r['agent']} | " + " | ".join(cells) + " |")
     out += _sim_to_sim_section(rows, scen)
+    out += adaptation_markdown(rows)
     out += [
         "",
         "## Frequency analysis (sampled-data: ZOH at the control period; margins at the plant input)",
