@@ -37,6 +37,11 @@ def _save(fig: Figure, path: Path) -> Path:
     return write_bytes(path, buf.getvalue())
 
 
+def _agent_colour(index: int, count: int) -> Any:
+    """A distinct colour per agent: ``tab10`` up to ten agents, ``tab20`` beyond (tab10 repeats after ten)."""
+    return plt.get_cmap("tab10" if count <= 10 else "tab20")(index % 20)
+
+
 def _mass_colours(masses: list[float]) -> list[Any]:
     cmap = plt.get_cmap("viridis")
     lo, hi = min(masses), max(masses)
@@ -73,7 +78,15 @@ def plot_scores(board: Board, path: Path) -> Path:
                 v.append(e["score"])
                 el.append(e["score"] - e["score_ci"][0])
                 eh.append(e["score_ci"][1] - e["score"])
-        ax1.bar(x + (i - (len(rows) - 1) / 2) * width, v, width, yerr=[el, eh], capsize=2, label=r["agent"])
+        ax1.bar(
+            x + (i - (len(rows) - 1) / 2) * width,
+            v,
+            width,
+            yerr=[el, eh],
+            capsize=2,
+            label=r["agent"],
+            color=_agent_colour(i, len(rows)),
+        )
     ax1.axhline(1.0, color="k", lw=0.8, ls="--")
     ax1.set_yscale("log")
     ax1.set_xticks(x, scen, rotation=30, ha="right")
@@ -154,14 +167,14 @@ def plot_mass_sweep(board: Board, path: Path) -> Path | None:
     runs = _sweep_runs(board)
     if not runs:
         return None
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
     for ax, kind in zip(axes, ("step", "sine"), strict=True):
         ax.axvspan(TRAINING_RANGE.low, TRAINING_RANGE.high, color="tab:green", alpha=0.1, label="training range")
-        for name, run in runs:
+        for k, (name, run) in enumerate(runs):
             eps = [e for e in run.episodes if e.spec.condition.startswith(kind)]
             masses = sorted({e.spec.rider_mass for e in eps})
             mean_j = [np.mean([float(e.metrics["J"]) for e in eps if e.spec.rider_mass == m]) for m in masses]
-            (line,) = ax.plot(masses, mean_j, "o-", label=name)
+            (line,) = ax.plot(masses, mean_j, "o-", label=name, color=_agent_colour(k, len(runs)))
             fell = [m for m in masses if any(e.metrics["fell"] for e in eps if e.spec.rider_mass == m)]
             if fell:
                 ax.plot(fell, [mean_j[masses.index(m)] for m in fell], "x", color=line.get_color(), ms=12, mew=2)
@@ -171,8 +184,9 @@ def plot_mass_sweep(board: Board, path: Path) -> Path | None:
         sine = f"{SINE_AMPLITUDE:g} m {SLOW_SINE_OMEGA:g} rad/s sine"
         ax.set_title(f"Mass sweep, {'1 m step' if kind == 'step' else sine} (x = fell)")
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="center right", fontsize=8)
+    fig.tight_layout(rect=(0, 0, 0.86, 1))
     return _save(fig, path)
 
 

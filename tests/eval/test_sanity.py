@@ -69,9 +69,9 @@ def test_reference_ignoring_controllers_score_at_most_half_of_mrac_on_every_movi
 
 @pytest.mark.slow
 def test_balance_only_scores_at_most_half_on_the_rigid_body_world_too() -> None:
-    # rough-terrain is left out on purpose: there MRAC falls in 1 of 32 seeds while tracking the step
-    # and balance-only never does, so balance-only scores 0.67 (measured, 2026-12-16): a fall, not
-    # tracking, decides that scenario. It is opt-in and the README says so.
+    # rough-terrain is left out on purpose: one fall decides it. With version 1's MRAC (1 fall in 32
+    # seeds) balance-only scored 0.67 there; with today's (no fall) 0.291 (both measured 2026-12-16).
+    # It is opt-in and the README says so.
     world = scenario_with_episodes(get_scenario("rigid-body"), 4)
     (per,) = _scores([make_agent("balance-only")], [world])
     assert per[world.name] <= BAR, f"balance-only scores {per[world.name]:.3f} on {world.name}"
