@@ -237,13 +237,15 @@ def draw_bode(job: BodeJob, path: Path) -> Path:
     fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True)
     masses = [p.rider_mass for p in rep.points]
     colours = _mass_colours(masses)
+    drawn = [False, False]
     for p, c in zip(rep.points, colours, strict=True):
         style = "-" if p.in_training_range else "--"
         label = f"{p.rider_mass:g} kg" + ("" if p.in_training_range else " (out)") + ("" if p.stable else " UNSTABLE")
         lw = 1.2 if p.stable else 0.6
         for col, (mag, ph) in enumerate(((p.magnitude_x, p.phase_x), (p.magnitude_theta, p.phase_theta))):
-            if mag is None or ph is None:
+            if mag is None or ph is None or not np.any(mag):  # T ≡ 0 has no magnitude in dB to draw
                 continue
+            drawn[col] = True
             axes[0, col].semilogx(rep.omega, 20 * np.log10(np.maximum(mag, 1e-12)), style, color=c, lw=lw, label=label)
             axes[1, col].semilogx(rep.omega, ph, style, color=c, lw=lw)
     if job.sine:
@@ -270,8 +272,18 @@ def draw_bode(job: BodeJob, path: Path) -> Path:
         ax.grid(alpha=0.3, which="both")
     for ax in axes[1]:
         ax.set_xlabel("ω (rad/s)")
-    axes[0, 0].legend(fontsize=7, ncol=2)
-    axes[0, 1].legend(fontsize=7, loc="lower left")
+    unstable = "" if any(p.stable for p in rep.points) else "\n(and the closed loop is unstable at every mass)"
+    for col, signal in enumerate(("x", "θ")):
+        if not drawn[col]:
+            axes[0, col].set_xscale("log")
+            axes[0, col].set_xlim(rep.omega[0], rep.omega[-1])
+            axes[0, col].text(
+                0.5, 0.5, f"T(r → {signal}) ≡ 0 at every mass:\nthe controller does not use r" + unstable,
+                transform=axes[0, col].transAxes, ha="center", va="center",
+            )  # fmt: skip
+    for ax, kwargs in ((axes[0, 0], {"ncol": 2}), (axes[0, 1], {"loc": "lower left"})):
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, **kwargs)
     fig.tight_layout()
     return _save(fig, path)
 
