@@ -28,6 +28,7 @@ from eval.registry import REFERENCE_AGENT, SANITY_AGENTS
 from eval.runner import ScenarioRun
 from eval.scenarios import MASS_GRID, TRAINING_RANGE, Scenario
 from eval.scoring import BOOTSTRAP_SEED, N_BOOTSTRAP, ScoreResult, compare, condition_indices, score_agent
+from eval.seeds import seed_spread
 
 __all__ = ["LIMITS", "AgentResult", "Board", "build_document"]
 
@@ -60,6 +61,9 @@ class AgentResult:
     frequency_error: str | None = None
     #: :func:`eval.adaptation.adaptation_gain` of an agent with a frozen twin (MRAC), else ``None``.
     adaptation: dict[str, Any] | None = None
+    #: This agent's training-seed label and the runs of its other seeds (:mod:`eval.seeds`), if it has any.
+    seed_label: str | None = None
+    seed_runs: dict[str, dict[str, ScenarioRun | str]] = field(default_factory=dict)
 
 
 @dataclass
@@ -176,16 +180,16 @@ def build_document(agents: list[AgentResult], scenarios: list[Scenario], manifes
     by_name = {a.name: a for a in agents}
     ref = by_name.get(REFERENCE_AGENT)
 
-    def costs(a: AgentResult) -> dict[str, Any]:
+    def costs(runs: dict[str, ScenarioRun | str]) -> dict[str, Any]:
         return {
-            s.name: (r.condition_costs if isinstance(r := a.runs.get(s.name), ScenarioRun) else None) for s in scenarios
+            s.name: (r.condition_costs if isinstance(r := runs.get(s.name), ScenarioRun) else None) for s in scenarios
         }
 
-    ref_costs = costs(ref) if ref is not None else {s.name: None for s in scenarios}
+    ref_costs = costs(ref.runs) if ref is not None else {s.name: None for s in scenarios}
     rows = []
     scores: dict[str, ScoreResult] = {}
     for a in agents:
-        score = scores[a.name] = score_agent(costs(a), ref_costs)
+        score = scores[a.name] = score_agent(costs(a.runs), ref_costs)
         scen: dict[str, Any] = {}
         for s in scenarios:
             run = a.runs.get(s.name)
@@ -215,6 +219,11 @@ def build_document(agents: list[AgentResult], scenarios: list[Scenario], manifes
         }
         if a.adaptation is not None:
             row["adaptation"] = a.adaptation
+        if a.seed_runs:
+            others = {label: score_agent(costs(runs), ref_costs) for label, runs in a.seed_runs.items()}
+            spread = seed_spread(a.seed_label or "shipped", score, others)
+            if spread is not None:
+                row["seeds"] = spread
         rows.append(row)
     rows.sort(key=lambda r: (r["score"] is None, -(r["score"] or 0.0)))
     resolved: dict[str, Any] = {

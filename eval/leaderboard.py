@@ -27,6 +27,7 @@ from eval.progress import Progress
 from eval.registry import REFERENCE_AGENT, agent_env_id, agent_name, agent_names, resolve_agent
 from eval.runner import run_batch
 from eval.scenarios import DEFAULT_SCENARIOS, Scenario, get_scenario, scenario_with_episodes
+from eval.seeds import seed_variants
 
 __all__ = [
     "DEFAULT_AGENTS",
@@ -97,8 +98,13 @@ def run_leaderboard(
     scen = [s if isinstance(s, Scenario) else get_scenario(s) for s in scenarios]
     if episodes is not None:
         scen = [scenario_with_episodes(s, episodes) for s in scen]
-    results = [AgentResult(n, agent_env_id(a)) for n, a in zip(names, built, strict=True)]
-    total = sum(len(s.episodes) * round(s.duration / segway_env.DT) for s in scen) * len(built)
+    results = [
+        AgentResult(n, agent_env_id(a), seed_label=getattr(a, "seed_label", None))
+        for n, a in zip(names, built, strict=True)
+    ]
+    # Other training seeds of a multi-seed entry run on the same episodes; they are scored, not ranked.
+    variants = [(i, label, v) for i, a in enumerate(built) for label, v in seed_variants(a).items()]
+    total = sum(len(s.episodes) * round(s.duration / segway_env.DT) for s in scen) * (len(built) + len(variants))
     bar = Progress(total, enabled=progress)
     pool = executor(workers - 1) if frequency and workers >= 2 else None
     try:
@@ -106,8 +112,10 @@ def run_leaderboard(
             i: pool.submit(analyse_spec, s) for i, s in enumerate(specs) if pool is not None and isinstance(s, str)
         }
         bar.label = f"{len(built)} agents x {len(scen)} scenarios"
-        runs = run_batch(built, scen, progress=bar.update)
-        for res, r, agent in zip(results, runs, built, strict=True):
+        runs = run_batch([*built, *(v for _, _, v in variants)], scen, progress=bar.update)
+        for (i, label, _), r in zip(variants, runs[len(built) :], strict=True):
+            results[i].seed_runs[label] = {s.name: r[s.name] for s in scen}
+        for res, r, agent in zip(results, runs[: len(built)], built, strict=True):
             res.runs = {s.name: r[s.name] for s in scen}
             res.adaptation = adaptation_gain(agent, res.runs)
             for s in scen:

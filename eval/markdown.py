@@ -59,6 +59,42 @@ def _resolved_section(doc: dict[str, Any], scen: list[str]) -> list[str]:
     return out
 
 
+def _seed_cell(row: dict[str, Any]) -> str:
+    spread = row.get("seeds")
+    if spread is None:
+        return "—"
+    lo, hi = spread["iqm_ci"]
+    return f"{spread['iqm']:.3f} [{lo:.2f}, {hi:.2f}] ({spread['n_seeds']} seeds)"
+
+
+def _seeds_section(rows: list[dict[str, Any]]) -> list[str]:
+    multi = [r for r in rows if r.get("seeds")]
+    if not multi:
+        return []
+    out = [
+        "",
+        "## Spread over training seeds",
+        "",
+        "A multi-seed zoo recipe ships one seed (the median by its validation score, never by this board) and the "
+        "board runs the others on the same episodes. IQM: interquartile mean of the (seed, scenario) scores, "
+        "95 % stratified bootstrap over seeds (Agarwal et al. 2021); each seed's overall score with the board's "
+        "interval.",
+        "",
+        "| recipe | shipped | IQM over seeds [95 % CI] | range of overall scores | every seed's overall score |",
+        "|---|---|---|---|---|",
+    ]
+    for r in multi:
+        sp = r["seeds"]
+        each = ", ".join(
+            f"{label}{' (shipped)' if label == sp['shipped'] else ''} {_score_cell(v)}"
+            for label, v in sp["seeds"].items()
+        )
+        out.append(
+            f"| {r['agent']} | {sp['shipped']} | {_seed_cell(r)} | {sp['range'][0]:.3f}–{sp['range'][1]:.3f} | {each} |"
+        )
+    return out
+
+
 def _conditions_section(board: Board, rows: list[dict[str, Any]], scen: list[str]) -> list[str]:
     """Per-condition cost ratios of the scenarios with more than one condition (what each score is made of)."""
     out: list[str] = []
@@ -213,11 +249,15 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
         "",
         "## Overall",
         "",
-        "| rank | agent | env | score [95 % CI] | scenarios scored |",
-        "|---:|---|---|---|---:|",
+        "| rank | agent | env | score [95 % CI] | over training seeds: IQM [95 % CI] | scenarios scored |",
+        "|---:|---|---|---|---|---:|",
     ]
     for i, r in enumerate(rows, 1):
-        out.append(f"| {i} | {_agent(r)} | {r['env_id']} | {_score_cell(r)} | {r['scenarios_scored']}/{len(scen)} |")
+        out.append(
+            f"| {i} | {_agent(r)} | {r['env_id']} | {_score_cell(r)} | {_seed_cell(r)} | "
+            f"{r['scenarios_scored']}/{len(scen)} |"
+        )
+    out += _seeds_section(rows)
     out += ["", "## Scores per scenario", "", "| agent | " + " | ".join(scen) + " |", "|---|" + "---|" * len(scen)]
     for r in rows:
         out.append(f"| {_agent(r)} | " + " | ".join(_score_cell(r["scenarios"][s]) for s in scen) + " |")

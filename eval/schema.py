@@ -7,6 +7,7 @@
 "version", "score", "score_ci", "episodes", "fall_rate", "J": {mean, std, worst, cvar, ci_low,
 ci_high, n} and the same aggregate for every other metric of :data:`eval.metrics.METRIC_NAMES`,
 "conditions": {condition: {"score" (the condition's cost ratio), ...}}, "episodes_detail": [per-episode rows with their seed]}``.
+A row may add ``"adaptation"`` (MRAC's adaptation gain) and ``"seeds"`` (a multi-seed recipe's spread, :mod:`eval.seeds`).
 Numbers that do not exist (a metric undefined for a scenario, an unstable loop's norm) are ``null``.
 """
 
@@ -143,6 +144,12 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
                     "score_ci": _CI,
                     "scenarios_scored": {"type": "integer", "minimum": 0},
                     "scenarios": {"type": "object", "additionalProperties": {"oneOf": [_OK_SCENARIO, _NA_SCENARIO]}},
+                    "seeds": {
+                        "type": "object",
+                        "description": "a multi-seed recipe's other seeds, scored on the same episodes (eval.seeds)",
+                        "required": ["shipped", "n_seeds", "scenarios", "seeds", "iqm", "iqm_ci", "range"],
+                        "properties": {"n_seeds": {"type": "integer", "minimum": 2}, "iqm_ci": _CI, "range": _CI},
+                    },
                     "frequency": {
                         "type": "object",
                         "required": ["source"],

@@ -33,22 +33,56 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from agents.linear_policy import POLICY_FILE, LinearPolicyAgent, feature_dim
+from agents.linear_policy import POLICY_FILE, LinearPolicyAgent, check_memory, feature_dim, position_entries
+from segway_env.formulation import TrainingReferences
 from train.artefacts import git_commit, write_json_atomic
 
-__all__ = ["ARSConfig", "draw_scenario", "main", "train_ars"]
+__all__ = ["OBJECTIVES", "ARSConfig", "draw_scenario", "episode_objective", "main", "train_ars"]
 
 FloatArray = NDArray[np.float64]
+
+OBJECTIVES = ("log-J", "J")
+MIXES = ("variants", "board")
+#: ``mix="board"``: each family's share of the board's ten default scenarios (nominal dynamics in step, sine,
+#: square, mass-sweep and tilt; one scenario each for the others); a family's variants split its share.
+BOARD_FAMILY_SHARES = {"nominal": 5.0, "push": 1.0, "noise": 1.0, "delay": 1.0, "saturation": 1.0, "mass-step": 1.0}
+"""``log-J``: the mean of ``ln J`` over a policy's episodes (the board's geometric-mean scale); ``J``: the mean ``J``."""
+
+
+def episode_objective(costs: FloatArray, objective: str) -> FloatArray:
+    """Per-policy objective (lower is better) of ``costs`` shaped ``(policies, episodes)``.
+
+    The board scores an agent by the geometric mean of ``J_c(MRAC)/J_c(agent)`` over conditions, so on
+    shared episodes minimising the mean of ``ln J`` is minimising ``−ln`` of that score up to a constant
+    that no policy can change. The plain mean ``J`` lets the few most expensive episodes (falls, large
+    tilts under a force limit) decide, and rewards a policy that is worse on most episodes.
+    """
+    if objective == "log-J":
+        return np.asarray(np.log(np.maximum(costs, 1e-12)).mean(axis=1), dtype=np.float64)
+    if objective == "J":
+        return np.asarray(costs.mean(axis=1), dtype=np.float64)
+    raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
 
 
 @dataclass(frozen=True)
 class ARSConfig:
-    """Search settings: ``n_delta`` directions, the ``n_top`` best kept, step ``learning_rate``, noise ``delta_std``."""
+    """Search settings: ``n_delta`` directions, the ``n_top`` best kept, step ``learning_rate``, noise ``delta_std``.
+
+    ``anneal``: both the step and the noise shrink geometrically from their values at the first
+    iteration to ``anneal`` times them at the last (1.0: constant, as in Mania et al.).
+    ``mix``: how episodes draw a disturbance family: ``"variants"``, each variant of
+    :func:`segway_env.randomisation.family_variants` alike (as ``Segway-v1(randomise=True)``);
+    ``"board"``, each family with :data:`BOARD_FAMILY_SHARES`. ``sine_omega``: the frequency range
+    (rad/s) of training sines (:class:`segway_env.formulation.TrainingReferences`).
+    ``position_feedback=False`` holds the weights on the absolute position at zero
+    (:func:`agents.linear_policy.position_entries`), so a held reference is reached without
+    steady-state error.
+    """
 
     iterations: int = 60
     n_delta: int = 8
@@ -58,8 +92,14 @@ class ARSConfig:
     episodes: int = 6
     validation_episodes: int = 48
     validate_every: int = 5
-    observe: str = "state"
+    observe: Literal["state", "measured"] = "state"
     history: int = 0
+    filters: tuple[float, ...] = ()
+    objective: str = "log-J"
+    anneal: float = 1.0
+    mix: str = "variants"
+    sine_omega: tuple[float, float] = (0.3, 1.5)
+    position_feedback: bool = True
 
     def __post_init__(self) -> None:
         for name in ("iterations", "n_delta", "n_top", "episodes", "validation_episodes", "validate_every"):
@@ -68,33 +108,57 @@ class ARSConfig:
                 raise ValueError(f"ARSConfig.{name} must be an integer >= 1, got {v!r}")
         if self.observe not in ("state", "measured"):
             raise ValueError(f"ARSConfig.observe must be 'state' or 'measured', got {self.observe!r}")
-        if not (isinstance(self.history, int) and self.history >= 0):
-            raise ValueError(f"ARSConfig.history must be an integer >= 0, got {self.history!r}")
+        check_memory(self.history, self.filters)
+        if self.mix not in MIXES:
+            raise ValueError(f"ARSConfig.mix must be one of {MIXES}, got {self.mix!r}")
+        TrainingReferences(sine_omega=self.sine_omega)  # validates the range, naming it
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"ARSConfig.objective must be one of {OBJECTIVES}, got {self.objective!r}")
         if self.n_top > self.n_delta:
             raise ValueError(f"ARSConfig.n_top ({self.n_top}) must be <= n_delta ({self.n_delta})")
         for name in ("learning_rate", "delta_std"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"ARSConfig.{name} must be a finite number > 0, got {v!r}")
+        if not (math.isfinite(self.anneal) and 0 < self.anneal <= 1):
+            raise ValueError(f"ARSConfig.anneal must lie in (0, 1] (1: no annealing), got {self.anneal!r}")
+
+    def factor(self, iteration: int) -> float:
+        """The annealing factor of ``iteration`` (1-based): 1 at the first, ``anneal`` at the last."""
+        return float(self.anneal ** ((iteration - 1) / max(self.iterations - 1, 1)))
 
 
 def draw_scenario(
-    rng: np.random.Generator, n: int, copies: int, name: str, seed: int | None = None, observe: Any = "state"
+    rng: np.random.Generator,
+    n: int,
+    copies: int,
+    name: str,
+    seed: int | None = None,
+    observe: Any = "state",
+    mix: str = "variants",
+    sine_omega: tuple[float, float] = (0.3, 1.5),
 ) -> Any:
     """A :class:`eval.scenarios.Scenario` of ``n`` drawn training episodes, each repeated ``copies`` times.
 
     Episode ``i`` of copy ``j`` is row ``j·n + i`` of the batched run (the runner keeps episode
     order). Seeds are ``seed + i`` if given (validation), else ``2**40`` plus a draw of ``rng``.
+    ``mix`` and ``sine_omega`` as in :class:`ARSConfig`.
     """
     from eval.scenarios import EpisodeSpec, Scenario
-    from segway_env.formulation import TrainingReferences
     from segway_env.randomisation import CHILD_SEED_OFFSET, family_variants
 
     variants = family_variants(observe)
-    refs = TrainingReferences()
+    if mix == "board":
+        count = {f: sum(v[0] == f for v in variants) for f in BOARD_FAMILY_SHARES}
+        weights = np.array([BOARD_FAMILY_SHARES[f] / count[f] for f, _ in variants])
+    elif mix == "variants":
+        weights = np.ones(len(variants))
+    else:
+        raise ValueError(f"mix must be one of {MIXES}, got {mix!r}")
+    refs = TrainingReferences(sine_omega=sine_omega)
     draws = []
     for i in range(n):
-        family, kwargs = variants[int(rng.integers(len(variants)))]
+        family, kwargs = variants[int(rng.choice(len(variants), p=weights / weights.sum()))]
         mass = float(rng.uniform(40.0, 160.0))
         reference, initial = refs.draw(rng)
         ep_seed = seed + i if seed is not None else CHILD_SEED_OFFSET + int(rng.integers(1 << 32))
@@ -125,8 +189,15 @@ def draw_scenario(
 class _Population(LinearPolicyAgent):
     """One linear policy per row block: rows ``j·n … (j+1)·n − 1`` act with ``weights[j]``; logs feature moments."""
 
-    def __init__(self, weights: FloatArray, n: int, scale: FloatArray, observe: Any, history: int) -> None:
-        super().__init__(np.repeat(weights, n, axis=0), scale, observe, "ars-population", history)
+    def __init__(self, weights: FloatArray, n: int, scale: FloatArray, cfg: ARSConfig) -> None:
+        super().__init__(
+            np.repeat(weights, n, axis=0),
+            scale,
+            cfg.observe,
+            "ars-population",
+            cfg.history,
+            cfg.filters,
+        )
         self.count = 0
         self.total = np.zeros(len(scale))
         self.total_sq = np.zeros(len(scale))
@@ -141,16 +212,16 @@ class _Population(LinearPolicyAgent):
         return a[:, None]
 
 
-def _mean_costs(
-    weights: FloatArray, scenario: Any, n: int, scale: FloatArray, observe: Any, history: int
+def _episode_costs(
+    weights: FloatArray, scenario: Any, n: int, scale: FloatArray, cfg: ARSConfig
 ) -> tuple[FloatArray, _Population, int]:
-    """Mean J per policy over its ``n`` episodes, the population (for its moments) and the env steps taken."""
+    """``J`` of every policy's ``n`` episodes ``(policies, n)``, the population (for its moments) and the env steps."""
     from eval.runner import run_scenario
 
-    pop = _Population(weights, n, scale, observe, history)
+    pop = _Population(weights, n, scale, cfg)
     steps = [0]
     run = run_scenario(pop, scenario, progress=lambda k: steps.__setitem__(0, steps[0] + k))
-    return run.costs.reshape(len(weights), n).mean(axis=1), pop, steps[0]
+    return np.asarray(run.costs, dtype=np.float64).reshape(len(weights), n), pop, steps[0]
 
 
 def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[str, Any]:
@@ -166,25 +237,33 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
         "ars-validation",
         seed=VALIDATION_SEED,
         observe=cfg.observe,
+        mix=cfg.mix,
+        sine_omega=cfg.sine_omega,
     )
-    dim = feature_dim(cfg.observe, cfg.history)  # type: ignore[arg-type]
+    dim = feature_dim(cfg.observe, cfg.history, cfg.filters)  # type: ignore[arg-type]
     theta = np.zeros(dim)
+    position = position_entries(cfg.observe, cfg.history, cfg.filters)  # type: ignore[arg-type]
+    searched = np.ones(dim) if cfg.position_feedback else (~position).astype(float)
     scale = np.ones(dim)
     moments = (0, np.zeros(dim), np.zeros(dim))
     wall0, cpu0 = time.perf_counter(), time.process_time()
     env_steps = 0
     curve: list[dict[str, Any]] = []
-    best: tuple[float, FloatArray, FloatArray, int] = (math.inf, theta.copy(), scale.copy(), 0)
+    best: tuple[float, FloatArray, FloatArray, int, float] = (math.inf, theta.copy(), scale.copy(), 0, math.inf)
     for it in range(1, cfg.iterations + 1):
-        deltas = rng.standard_normal((cfg.n_delta, dim))
-        candidates = np.concatenate([theta + cfg.delta_std * deltas, theta - cfg.delta_std * deltas])
-        scenario = draw_scenario(rng, cfg.episodes, 2 * cfg.n_delta, "ars-train", observe=cfg.observe)
-        costs, pop, steps = _mean_costs(candidates, scenario, cfg.episodes, scale, cfg.observe, cfg.history)
+        deltas = rng.standard_normal((cfg.n_delta, dim)) * searched
+        noise, step = cfg.delta_std * cfg.factor(it), cfg.learning_rate * cfg.factor(it)
+        candidates = np.concatenate([theta + noise * deltas, theta - noise * deltas])
+        scenario = draw_scenario(
+            rng, cfg.episodes, 2 * cfg.n_delta, "ars-train", observe=cfg.observe, mix=cfg.mix, sine_omega=cfg.sine_omega
+        )
+        costs, pop, steps = _episode_costs(candidates, scenario, cfg.episodes, scale, cfg)
         env_steps += steps
-        plus, minus = -costs[: cfg.n_delta], -costs[cfg.n_delta :]  # returns = −J
+        returns = -episode_objective(costs, cfg.objective)
+        plus, minus = returns[: cfg.n_delta], returns[cfg.n_delta :]
         top = np.argsort(-np.maximum(plus, minus))[: cfg.n_top]
         sigma = float(np.std(np.concatenate([plus[top], minus[top]]))) or 1.0
-        theta = theta + cfg.learning_rate / (cfg.n_top * sigma) * ((plus[top] - minus[top]) @ deltas[top])
+        theta = theta + step / (cfg.n_top * sigma) * ((plus[top] - minus[top]) @ deltas[top])
         count, total, total_sq = moments[0] + pop.count, moments[1] + pop.total, moments[2] + pop.total_sq
         moments = (count, total, total_sq)
         var = total_sq / count - (total / count) ** 2
@@ -198,19 +277,25 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
             "wall_minutes": (time.perf_counter() - wall0) / 60.0,
             "cpu_minutes": (time.process_time() - cpu0) / 60.0,
             "train_mean_J": float(costs.mean()),
+            "train_objective": float(-returns.mean()),
         }
         if it % cfg.validate_every == 0 or it == cfg.iterations:
-            val, _, _ = _mean_costs(theta[None], validation, cfg.validation_episodes, scale, cfg.observe, cfg.history)
-            row["validation_J"] = float(val[0])
-            if val[0] < best[0]:
-                best = (float(val[0]), theta.copy(), scale.copy(), it)
+            val, _, _ = _episode_costs(theta[None], validation, cfg.validation_episodes, scale, cfg)
+            row["validation_J"] = float(val.mean())
+            row["validation_objective"] = float(episode_objective(val, cfg.objective)[0])
+            if row["validation_objective"] < best[0]:
+                best = (row["validation_objective"], theta.copy(), scale.copy(), it, row["validation_J"])
         curve.append(row)
         log(
-            f"seed {seed} it {it}: train J {row['train_mean_J']:.2f}"
-            + (f", validation J {row['validation_J']:.2f}" if "validation_J" in row else "")
+            f"seed {seed} it {it}: train {cfg.objective} {row['train_objective']:.3f}"
+            + (
+                f", validation {cfg.objective} {row['validation_objective']:.3f} (mean J {row['validation_J']:.2f})"
+                if "validation_J" in row
+                else ""
+            )
         )
         write_json_atomic(out / "curve.json", curve)
-    agent = LinearPolicyAgent(best[1], best[2], cfg.observe, out.name, cfg.history)  # type: ignore[arg-type]
+    agent = LinearPolicyAgent(best[1], best[2], cfg.observe, out.name, cfg.history, cfg.filters)  # type: ignore[arg-type]
     write_json_atomic(out / POLICY_FILE, agent.to_dict())
     run = {
         "algo": "ars-linear",
@@ -220,7 +305,9 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
         "iterations": cfg.iterations,
         "timesteps": env_steps,
         "selected_iteration": best[3],
-        "validation_J": best[0],
+        "objective": cfg.objective,
+        "validation_objective": best[0],
+        "validation_J": best[4],
         "wall_seconds": round(time.perf_counter() - wall0, 1),
         "cpu_seconds": round(time.process_time() - cpu0, 1),
         "commit": git_commit(),
@@ -230,7 +317,11 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
 
 
 def ship_ars(name: str, runs: list[Path], zoo_dir: Path, board_episodes: int | None = None, scenarios: tuple[str, ...] | None = None) -> dict[str, Any]:  # fmt: skip
-    """Ship the median seed by validation ``J`` to ``zoo_dir/name``, with every seed's board row in ``seeds.json``."""
+    """Ship the median seed by validation objective to ``zoo_dir/name``; the other seeds go to ``seeds/seed<k>/``.
+
+    ``seeds.json`` keeps every seed's run and board row at shipping time; the leaderboard scores
+    the other seeds again beside the shipped one (:mod:`eval.seeds`).
+    """
     import shutil
 
     from eval.leaderboard import run_leaderboard
@@ -240,7 +331,7 @@ def ship_ars(name: str, runs: list[Path], zoo_dir: Path, board_episodes: int | N
 
     loaded = {f"seed {json.loads((r / 'run.json').read_text())['seed']}": r for r in runs}
     runs_json = {k: json.loads((r / "run.json").read_text()) for k, r in loaded.items()}
-    shipped = median_seed({k: -float(v["validation_J"]) for k, v in runs_json.items()})
+    shipped = median_seed({k: -float(v["validation_objective"]) for k, v in runs_json.items()})
     agents = [LinearPolicyAgent.load(r, name=f"{name} ({k})") for k, r in loaded.items()]
     board = run_leaderboard(
         agents, scenarios or SCENARIO_NAMES, episodes=board_episodes, frequency=False, progress=False
@@ -248,20 +339,27 @@ def ship_ars(name: str, runs: list[Path], zoo_dir: Path, board_episodes: int | N
     rows = {row["agent"]: row for row in board.document["rows"]}
     target = zoo_dir / name
     target.mkdir(parents=True, exist_ok=True)
-    for file in ("run.json", POLICY_FILE, "curve.json"):
-        shutil.copy2(loaded[shipped] / file, target / file)
+    shutil.rmtree(target / "seeds", ignore_errors=True)
+    for k, r in loaded.items():
+        dest = target if k == shipped else target / "seeds" / f"seed{runs_json[k]['seed']}"
+        dest.mkdir(parents=True, exist_ok=True)
+        for file in ("run.json", POLICY_FILE, "curve.json"):
+            shutil.copy2(r / file, dest / file)
     curves = {}
     for k, r in loaded.items():
-        pts = [p for p in json.loads((r / "curve.json").read_text()) if "validation_J" in p]
+        pts = [p for p in json.loads((r / "curve.json").read_text()) if "validation_objective" in p]
         curves[k] = [
-            {"timesteps": p["env_steps"], "mean_return": -p["validation_J"], "wall_minutes": p["cpu_minutes"]}
+            {"timesteps": p["env_steps"], "mean_return": -p["validation_objective"], "wall_minutes": p["cpu_minutes"]}
             for p in pts
         ]
     plot_seed_curves(
         curves,
         target / "training_curve.png",
-        f"{name}: ARS, linear policy on Segway-v1",
-        ylabel="−J on the validation set (48 episodes)",
+        f"{name}: ARS, linear policy on {runs_json[shipped]['env_id']}",
+        ylabel=(
+            f"−({runs_json[shipped]['objective']}) on the validation set "
+            f"({runs_json[shipped]['config']['validation_episodes']} episodes)"
+        ),
         time_label="CPU minutes of the training process",
     )
     seeds = {k: {"run": runs_json[k], "board": rows[f"{name} ({k})"]} for k in loaded}
@@ -282,8 +380,29 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--episodes", type=int, default=ARSConfig.episodes, help="training episodes per candidate and iteration"
     )
+    p.add_argument("--objective", choices=OBJECTIVES, default=ARSConfig.objective, help="what the search minimises")
+    p.add_argument(
+        "--anneal", type=float, default=ARSConfig.anneal, help="step and noise at the last iteration, relative"
+    )
+    p.add_argument(
+        "--validation-episodes", type=int, default=ARSConfig.validation_episodes, help="episodes of the validation set"
+    )
+    p.add_argument("--mix", choices=MIXES, default=ARSConfig.mix, help="how episodes draw a disturbance family")
+    p.add_argument(
+        "--sine-omega", type=float, nargs=2, default=ARSConfig.sine_omega, help="training sine frequencies, rad/s"
+    )
+    p.add_argument(
+        "--no-position-feedback",
+        action="store_true",
+        help="hold the weights on the absolute position at 0 (no steady-state error on a held reference)",
+    )
+    p.add_argument("--directions", type=int, default=ARSConfig.n_delta, help="random directions per iteration")
+    p.add_argument("--top", type=int, default=ARSConfig.n_top, help="best directions kept per iteration")
     p.add_argument("--measured", action="store_true", help="SegwayMeasured-v1 (noisy x, θ) instead of Segway-v1")
     p.add_argument("--history", type=int, default=0, help="steps of feature and action history (default 0)")
+    p.add_argument(
+        "--filters", type=float, nargs="+", default=[], help="time constants (s) of filtered-derivative features"
+    )
     p.add_argument("--out", type=Path, required=True, help="one sub-folder seed<k> per seed")
     p.add_argument("--name", help="ship the median seed to agents/zoo/<name> (default: do not ship)")
     p.add_argument("--ship-only", action="store_true", help="ship finished runs without training")
@@ -292,8 +411,17 @@ def main(argv: list[str] | None = None) -> int:
         cfg = ARSConfig(
             iterations=args.iterations,
             episodes=args.episodes,
+            n_delta=args.directions,
+            n_top=args.top,
+            objective=args.objective,
+            anneal=args.anneal,
+            mix=args.mix,
+            position_feedback=not args.no_position_feedback,
+            sine_omega=tuple(args.sine_omega),
+            validation_episodes=args.validation_episodes,
             observe="measured" if args.measured else "state",
             history=args.history,
+            filters=tuple(args.filters),
         )
     except ValueError as exc:
         print(f"train.ars: error: {exc}", file=sys.stderr)
@@ -310,7 +438,10 @@ def main(argv: list[str] | None = None) -> int:
 
         doc = ship_ars(args.name, runs, ZOO_DIR)
         for k, v in doc["seeds"].items():
-            print(f"{k}: validation J {v['run']['validation_J']:.3f}, board score {v['board']['score']}")
+            run = v["run"]
+            print(
+                f"{k}: validation {run['objective']} {run['validation_objective']:.3f}, board score {v['board']['score']}"
+            )
         print(f"shipped {doc['shipped']} as {args.name}")
     return 0
 

@@ -4,7 +4,8 @@ Each entry ``agents/zoo/<name>/`` holds ``model.zip``, ``vecnormalize.pkl`` (if 
 normalisation), ``run.json`` (algo, env id, seed, steps, wall time, commit, packages),
 ``config.yaml``, ``training_curve.png`` and ``evaluation.json``; a linear-policy entry
 (:mod:`train.ars`) holds ``linear_policy.json`` instead of the model and statistics, and ``-v1``
-entries add ``seeds.json`` (every seed's board row). ``make zoo`` re-trains the ``-v0`` entries;
+entries add ``seeds.json`` (every seed's board row at shipping) and ``seeds/seed<k>/`` (the other
+seeds' policies, which the board scores beside the shipped one: :mod:`eval.seeds`). ``make zoo`` re-trains the ``-v0`` entries;
 ``agents/zoo/RECIPE.md`` has the commands of every entry.
 """
 

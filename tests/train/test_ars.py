@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.linear_policy import LinearPolicyAgent
+from agents.linear_policy import LinearPolicyAgent, position_entries
 from eval.scenarios import SEED_BASE
 from segway_env.randomisation import CHILD_SEED_OFFSET, VALIDATION_SEED
-from train.ars import ARSConfig, draw_scenario, ship_ars, train_ars
+from train.ars import BOARD_FAMILY_SHARES, ARSConfig, draw_scenario, episode_objective, ship_ars, train_ars
 
 TINY = ARSConfig(iterations=2, n_delta=2, n_top=1, episodes=2, validation_episodes=3, validate_every=1)
 
@@ -27,11 +27,35 @@ def test_training_and_validation_episodes_use_no_scenario_seed() -> None:
 
 
 @pytest.mark.parametrize(
-    ("kwargs", "match"), [({"n_top": 9}, "n_top"), ({"iterations": 0}, "iterations"), ({"delta_std": 0.0}, "delta_std")]
+    ("kwargs", "match"),
+    [
+        ({"n_top": 9}, "n_top"),
+        ({"iterations": 0}, "iterations"),
+        ({"delta_std": 0.0}, "delta_std"),
+        ({"objective": "J2"}, "objective"),
+        ({"anneal": 0.0}, "anneal"),
+        ({"anneal": 1.5}, "anneal"),
+    ],
 )
 def test_bad_config_is_named(kwargs: dict[str, float], match: str) -> None:
     with pytest.raises(ValueError, match=match):
         ARSConfig(**kwargs)  # type: ignore[arg-type]
+
+
+def test_log_objective_prefers_the_policy_better_on_most_episodes() -> None:
+    # Policy 0 is twice as good on three episodes and loses one expensive episode; the mean J prefers policy 1.
+    costs = np.array([[0.5, 0.5, 0.5, 60.0], [1.0, 1.0, 1.0, 50.0]])
+    assert np.argmin(episode_objective(costs, "log-J")) == 0
+    assert np.argmin(episode_objective(costs, "J")) == 1
+    with pytest.raises(ValueError, match="objective"):
+        episode_objective(costs, "median")
+
+
+def test_annealing_shrinks_step_and_noise_to_the_given_fraction() -> None:
+    cfg = ARSConfig(iterations=11, anneal=0.2)
+    assert cfg.factor(1) == 1.0 and cfg.factor(11) == pytest.approx(0.2)
+    assert cfg.factor(6) == pytest.approx(0.2**0.5)
+    assert ARSConfig(iterations=5).factor(5) == 1.0
 
 
 def test_tiny_runs_ship_the_median_seed(tmp_path: Path) -> None:
@@ -40,14 +64,22 @@ def test_tiny_runs_ship_the_median_seed(tmp_path: Path) -> None:
         run = train_ars(TINY, seed, tmp_path / f"seed{seed}", log=lambda _line: None)
         assert run["timesteps"] > 0 and run["selected_iteration"] in (1, 2)
         curve = json.loads((tmp_path / f"seed{seed}" / "curve.json").read_text())
-        assert [c["iteration"] for c in curve] == [1, 2] and all("validation_J" in c for c in curve)
+        assert [c["iteration"] for c in curve] == [1, 2] and all("validation_objective" in c for c in curve)
+        assert run["objective"] == "log-J" and run["validation_objective"] == min(
+            c["validation_objective"] for c in curve
+        )
         runs.append(tmp_path / f"seed{seed}")
     doc = ship_ars("tiny-ars", runs, tmp_path / "zoo", board_episodes=1, scenarios=("step",))
-    ranked = sorted(doc["seeds"], key=lambda k: -doc["seeds"][k]["run"]["validation_J"])
+    ranked = sorted(doc["seeds"], key=lambda k: doc["seeds"][k]["run"]["validation_objective"])
     assert doc["shipped"] == ranked[1]
     entry = tmp_path / "zoo" / "tiny-ars"
     agent = LinearPolicyAgent.load(entry)
     assert agent.env_id == "Segway-v0"
+    assert agent.seed_label == doc["shipped"]
+    assert sorted(agent.seed_variants) == sorted(k for k in doc["seeds"] if k != doc["shipped"])
+    for label, variant in agent.seed_variants.items():
+        trained = LinearPolicyAgent.load(tmp_path / label.replace(" ", ""))
+        assert np.array_equal(variant.weights, trained.weights) and variant.seed_label == label
     assert (entry / "training_curve.png").stat().st_size > 1000
     assert json.loads((entry / "evaluation.json").read_text())["agent"]["agent"] == "tiny-ars"
 
@@ -58,3 +90,25 @@ def test_a_history_policy_on_the_measured_formulation_trains(tmp_path: Path) -> 
     agent = LinearPolicyAgent.load(tmp_path)
     assert run["env_id"] == "SegwayMeasured-v1"
     assert agent.env_id == "SegwayMeasured-v0" and agent.history == 2 and agent.weights.shape == (10,)
+
+
+def test_without_position_feedback_the_position_weights_stay_zero(tmp_path: Path) -> None:
+    cfg = ARSConfig(iterations=2, n_delta=2, n_top=1, episodes=2, validation_episodes=2, position_feedback=False)
+    train_ars(cfg, 0, tmp_path, log=lambda _line: None)
+    agent = LinearPolicyAgent.load(tmp_path)
+    assert agent.weights[5] == 0.0 and np.count_nonzero(agent.weights[:5]) == 5
+    assert position_entries("measured", 3).tolist() == [False, False, False, True] * 3 + [False] * 3
+
+
+def test_the_board_mix_draws_nominal_dynamics_as_often_as_the_board_scores_them() -> None:
+    families = [
+        e.condition.split()[-1] for e in draw_scenario(np.random.default_rng(1), 2000, 1, "t", mix="board").episodes
+    ]
+    share = families.count("nominal") / len(families)
+    assert abs(share - BOARD_FAMILY_SHARES["nominal"] / sum(BOARD_FAMILY_SHARES.values())) < 0.04
+    uniform = [e.condition.split()[-1] for e in draw_scenario(np.random.default_rng(1), 2000, 1, "t").episodes]
+    assert abs(uniform.count("nominal") / len(uniform) - 0.2) < 0.04  # 2 of the 10 variants
+    with pytest.raises(ValueError, match="mix"):
+        ARSConfig(mix="scenario")
+    with pytest.raises(ValueError, match="sine_omega"):
+        ARSConfig(sine_omega=(0.8, 0.2))
