@@ -240,9 +240,9 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
         mix=cfg.mix,
         sine_omega=cfg.sine_omega,
     )
-    dim = feature_dim(cfg.observe, cfg.history, cfg.filters)  # type: ignore[arg-type]
+    dim = feature_dim(cfg.observe, cfg.history, cfg.filters)
     theta = np.zeros(dim)
-    position = position_entries(cfg.observe, cfg.history, cfg.filters)  # type: ignore[arg-type]
+    position = position_entries(cfg.observe, cfg.history, cfg.filters)
     searched = np.ones(dim) if cfg.position_feedback else (~position).astype(float)
     scale = np.ones(dim)
     moments = (0, np.zeros(dim), np.zeros(dim))
@@ -295,7 +295,7 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
             )
         )
         write_json_atomic(out / "curve.json", curve)
-    agent = LinearPolicyAgent(best[1], best[2], cfg.observe, out.name, cfg.history, cfg.filters)  # type: ignore[arg-type]
+    agent = LinearPolicyAgent(best[1], best[2], cfg.observe, out.name, cfg.history, cfg.filters)
     write_json_atomic(out / POLICY_FILE, agent.to_dict())
     run = {
         "algo": "ars-linear",
