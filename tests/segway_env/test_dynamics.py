@@ -1,8 +1,8 @@
 """The equations of motion checked against independent references.
 
 Finite differences, python-control's numerical linearisation, the energy balance, mirror symmetry,
-RK4's convergence order against scipy's DOP853, DESIGN.md §3's Table 1 facts and the paper's
-Eqs. 17 and 19 rebuilt from the parameter set of DESIGN.md errata item 4.
+RK4's convergence order against scipy's DOP853, Table 1's facts (docs/model.md) and the paper's
+Eqs. 17 and 19 rebuilt from the parameter set of errata item 4 in docs/model.md §6.
 """
 
 from __future__ import annotations
