@@ -32,11 +32,11 @@ __all__ = ["DEFAULT_CHANNEL_SCALE", "DEFAULT_GAMMA", "MODIFICATIONS", "TABLE2_RA
 MODIFICATIONS = ("none", "sigma", "projection", "both")
 Modification = Literal["none", "sigma", "projection", "both"]
 #: Default dimensionless adaptation rate γ (see "Learning rates" in :class:`MRACAgent`), 1/s.
-DEFAULT_GAMMA = 5.0
+DEFAULT_GAMMA = 1.0
 #: Default characteristic sizes of the regressor ``[x, ẋ, θ, θ̇, r]``: m, m/s, rad, rad/s, m.
 DEFAULT_CHANNEL_SCALE = (1.0, 1.0, 0.1, 0.5, 1.0)
 #: Default dead zone on ``√(eᵀ Q_L e)`` (the cost-weighted model error), √cost.
-DEFAULT_DEAD_ZONE = 0.01
+DEFAULT_DEAD_ZONE = 0.003
 #: The paper's learning rate (Table 2), in its units (force in N, state in SI, ``Q_L = I``).
 TABLE2_RATE = 5e3
 
@@ -68,40 +68,59 @@ class MRACAgent(ClassicalAgent):
 
       integrated once per period (Euler), the force held over it.
 
-    Unit-consistent rates
-    ---------------------
+    Unit-consistent rates and the Lyapunov weight
+    ---------------------------------------------
     ``d = channel_scale`` are the characteristic sizes of the regressor (default 1 m, 1 m/s,
-    0.1 rad, 0.5 rad/s, 1 m) and ``Q_L`` defaults to the env's cost weights, so ``γ`` (default 5,
-    1/s) is a dimensionless rate: in the normalised action ``a = F / F_max`` and the normalised
-    regressor ``φ_i / d_i`` every channel adapts alike. The paper's scalar Γ with ``Q_L = I``
-    mixes units: in the θ channel a rate 100× smaller in these terms, so the balancing gains,
-    where the rider-mass error sits (the gravity column of ``A``), barely moved. In the paper's
-    units the defaults are Γ = 5·500²/dᵢ² = 1.25·10⁶ N²·s per m² (x, ẋ, r), 1.25·10⁸ (θ) and
-    5·10⁶ (θ̇). **Table 2** (Γ_x = Γ_r = 5·10³ on every channel, ``Q_L = I``, pure gradient) is
-    :meth:`paper_table2`; ``gamma_x`` / ``gamma_r`` set rates in the paper's units directly.
+    0.1 rad, 0.5 rad/s, 1 m), so ``γ`` (default 1, 1/s) is a dimensionless rate: in the normalised
+    action ``a = F / F_max`` and the normalised regressor ``φ_i / d_i`` every channel adapts alike.
+    In the paper's units the defaults are Γ = 1·500²/dᵢ² = 2.5·10⁵ N²·s per m² (x, ẋ, r), 2.5·10⁷
+    (θ) and 10⁶ (θ̇). ``Q_L`` defaults to :math:`Q + K^T R K` of the env's cost weights
+    (``R = effort / max_force²``), so that :math:`e^T P e` is the cost-to-go of the LQR policy on
+    the model error and :math:`B^T P` is, to 7–11 % per channel, the LQR gain direction
+    :math:`R K` (it would be exact for the continuous-time LQR gain; ``K`` is the ``dlqr`` one):
+    the adaptive law corrects the model error along the LQR's own action. With ``Q_L = Q`` (the
+    previous default) :math:`B^T P / R K` is 0.61 / 0.48 / 0.22 / 0.36 on ``x, ẋ, θ, θ̇``: in a
+    ``push`` episode (seed 0, ``γ = 10``) each push drove the θ and θ̇ gains 10 % down and the x, ẋ
+    gains 10 % up (to the projection bound) within half a second, a weaker balance, and ``push``
+    cost 1.43× the frozen twin (the previous ``γ = 5``, 8 seeds); with the cost-to-go weight
+    it costs 1.01× on the 32 board seeds, interval [0.98, 1.04] on the LQR's score (not resolved).
+    The paper's scalar Γ with ``Q_L = I`` mixes units: in the θ channel a rate 100× smaller in
+    these terms, so the balancing gains, where the rider-mass error sits (the gravity column of
+    ``A``), barely moved. **Table 2** (Γ_x = Γ_r = 5·10³ on every channel, ``Q_L = I``, pure
+    gradient) is :meth:`paper_table2`; in the units of ``γ`` (``Γ_i d_i² / F_max²``) it is 0.02 /s on
+    x, ẋ, r, 2·10⁻⁴ on θ and 5·10⁻³ on θ̇; ``gamma_x`` / ``gamma_r`` set rates in the paper's units
+    directly, ``lyapunov_Q`` another weight.
 
     Robustness (Ioannou & Sun, *Robust Adaptive Control*, 1996, Ch. 8; Lavretsky & Wise,
     *Robust and Adaptive Control*, 2013, Ch. 11)
     ---------------------------------------------------------------------------------------
     - normalised gradient, ``κ = normalization`` (default 1): a large regressor (a 1 m step, a
       fast transient) does not make the update large;
-    - dead zone on :math:`\|e\|_{Q_L} = \sqrt{e^T Q_L e}` (``dead_zone``, default 0.01, about
-      1 cm of position error), continuous at its edge: sensor noise and small model errors do not
-      adapt;
+    - dead zone on :math:`\|e\|_{Q_L} = \sqrt{e^T Q_L e}` (``dead_zone``, default 0.003),
+      continuous at its edge: sensor noise and tiny model errors do not adapt. 0.01 kept
+      adaptation off on the slow (0.35 rad/s) sines of ``mass-step`` and the middle masses;
     - ``modification`` (default ``"both"``): σ-modification towards the design gains (``sigma``,
       1/s) and a per-gain projection onto :math:`|\hat\vartheta_i - \hat\vartheta_i(0)| \le
       \rho\,\max(|\hat\vartheta_i(0)|, 1)` (``projection_radius`` ρ, default 0.1); ``"sigma"``,
       ``"projection"`` or ``"none"`` keep one or neither.
 
-    Measured on the benchmark scenarios (8 seeds unless noted, ``γ = 5``): with ``ρ = 0.5`` the
-    ``rough-terrain`` bumps drive the gains far enough to drop 4 of 8 riders (the frozen twin:
-    none); with ``ρ = 0.1`` none falls and the cost is 1.58× lower than the frozen twin's. At
-    ``γ = 20`` the 40 ms ``delay`` scenario costs 5.7× the frozen twin (ρ = 0.1; no fall),
-    at ``γ = 5`` 1.007×. Adaptation gain ``J_frozen / J_adaptive`` on ``mass-sweep`` (1 seed):
-    step 1.022 (40 kg), 1.071 (160 kg); 1 rad/s sine 1.005 (40 kg), 0.967 (160 kg); on
-    ``mass-step`` (4 seeds) 1.021 (cargo off), 0.970 (cargo on). Where it is below 1 the heavier
-    plant tracks the sine better than the lagging reference model, and following the model
-    costs more in ``J`` (MRAC minimises the model error, not ``J``).
+    Where the adaptation helps, and where it does not (board seeds, evaluator version 2)
+    -------------------------------------------------------------------------------------
+    Adaptation gain ``J_frozen / J_adaptive`` (:mod:`eval.adaptation`): ``mass-sweep`` 1 m step
+    1.026 (40 kg) … 1.085 (160 kg), above 1 at every off-nominal mass; 0.35 rad/s sine 1.067 (40 kg),
+    1.041 (60), 1.015 (80), but 0.986 / 0.965 / 0.949 at 120 / 140 / 160 kg; ``mass-step`` cargo
+    off 1.022, cargo on 0.979; geometric mean over the 14 off-nominal conditions 1.013. Below 1 is
+    not a tuning defect: the adaptation does what MRAC is for, it makes every rider follow the
+    reference model (with the previous ``Q_L = Q`` and no dead zone the sine's ``J`` was
+    0.309–0.314 at every mass of 40–160 kg, the nominal rider's 0.309, 1 seed), and a heavier rider under the frozen LQR gain follows the sine *better* than that
+    lagging model: at 160 kg ``J`` is 0.308 frozen, 0.324 adapted, 0.327 for the nominal rider
+    (who is the model), so following the model costs ``J``. The issue fixes the
+    reference model to the LQR's closed loop, so this is left as measured. The rate is capped by
+    the 40 ms ``delay``: there the nominal rider has only unmodelled dynamics, and the faster the
+    adaptation the more it chases them (``delay`` ``J`` ratio frozen / adaptive 0.958 at ``γ = 1``,
+    0.916 at 1.5, 0.23 at 3, 0.085 at 10, 8 seeds), while the step gains grow only from 1.079 to
+    1.104 at 160 kg between ``γ = 1`` and 10. On ``rough-terrain`` the adaptation keeps up the
+    rider the frozen twin drops (seed 17 of 32) and costs about 1.7× less.
 
     Actuator saturation (option ``force_limit``)
     --------------------------------------------
@@ -127,7 +146,7 @@ class MRACAgent(ClassicalAgent):
     gamma_x, gamma_r : float or 4 floats, float, optional
         Rates in the paper's units (N²·s per unit²), overriding ``gamma`` for those channels.
     lyapunov_Q : array_like, optional
-        ``Q_L``, 4×4 positive definite (default: the cost weights ``weights.state_matrix``).
+        ``Q_L``, 4×4 positive definite (default :math:`Q + K^T R K` of ``weights``: the LQR's cost-to-go).
     normalization : float
         ``κ`` of the normalised gradient (0: unnormalised).
     dead_zone : float
@@ -225,8 +244,12 @@ class MRACAgent(ClassicalAgent):
         require_stable("MRACAgent (reference model Ad − Bd K)", self.poles, discrete=True)
         self.Am: FloatArray = self.A - self.B @ self.K
         require_stable("MRACAgent (A − BK)", np.linalg.eigvals(self.Am), discrete=False)
+        #: ``Q + Kᵀ R K`` of the cost weights (``R = effort / max_force²``): with it ``eᵀ P e`` is the LQR's cost-to-go.
+        self.cost_to_go_Q: FloatArray = self.weights.state_matrix + (self.weights.effort / self.max_force**2) * (
+            self.K.T @ self.K
+        )
         self.lyapunov_Q = check_matrix(
-            "lyapunov_Q", self.weights.state_matrix if lyapunov_Q is None else lyapunov_Q, (4, 4), symmetric="pd"
+            "lyapunov_Q", self.cost_to_go_Q if lyapunov_Q is None else lyapunov_Q, (4, 4), symmetric="pd"
         )
         #: Solution of ``A_mᵀ P + P A_m = −Q_L`` (``A_m = A − BK``), shape (4, 4).
         self.P: FloatArray = np.asarray(control.lyap(self.Am.T, self.lyapunov_Q))

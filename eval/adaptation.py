@@ -6,6 +6,11 @@ with every learning rate 0, i.e. the LQR), the gain on a condition is
 1 the adaptation lowers the tracking cost, below 1 it raises it. Measured on the scenarios where
 the rider differs from the design (:data:`ADAPTATION_SCENARIOS`); the summary is the geometric
 mean over the conditions whose rider mass is not the nominal one.
+
+Intervals: the board's paired bootstrap (:func:`eval.scoring.condition_indices`, the scenario's
+shared seed positions): a resample draws seed positions with replacement and applies them to the
+agent and its twin alike, per condition, and to every condition of a scenario at once; the 95 %
+interval is the 2.5–97.5 % percentile of the resampled gains and of the resampled summary.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import numpy as np
 
 from eval.runner import ScenarioRun, run_scenario
 from eval.scenarios import NOMINAL_MASS
+from eval.scoring import condition_indices
 
 __all__ = ["ADAPTATION_SCENARIOS", "adaptation_gain", "adaptation_markdown"]
 
@@ -25,14 +31,18 @@ __all__ = ["ADAPTATION_SCENARIOS", "adaptation_gain", "adaptation_markdown"]
 ADAPTATION_SCENARIOS = ("mass-sweep", "mass-step")
 
 
-def _condition_costs(run: ScenarioRun) -> dict[str, tuple[float, float]]:
-    """Mean ``J`` and the (first episode's) rider mass of every condition, in episode order."""
+def _condition_costs(run: ScenarioRun) -> dict[str, tuple[np.ndarray, float]]:
+    """Per-episode ``J`` and the (first episode's) rider mass of every condition, in episode order."""
     costs: dict[str, list[float]] = {}
     mass: dict[str, float] = {}
     for ep in run.episodes:
         costs.setdefault(ep.spec.condition, []).append(float(ep.metrics["J"]))
         mass.setdefault(ep.spec.condition, float(ep.spec.rider_mass))
-    return {c: (float(np.mean(v)), mass[c]) for c, v in costs.items()}
+    return {c: (np.asarray(v, dtype=np.float64), mass[c]) for c, v in costs.items()}
+
+
+def _interval(samples: np.ndarray) -> list[float]:
+    return [float(np.percentile(samples, 2.5)), float(np.percentile(samples, 97.5))]
 
 
 def adaptation_gain(agent: Any, runs: Mapping[str, ScenarioRun | str]) -> dict[str, Any] | None:
@@ -45,6 +55,7 @@ def adaptation_gain(agent: Any, runs: Mapping[str, ScenarioRun | str]) -> dict[s
     if not callable(make_twin):
         return None
     conditions: list[dict[str, Any]] = []
+    resampled: list[np.ndarray] = []  # per condition, the gain of every bootstrap resample
     for name in ADAPTATION_SCENARIOS:
         run = runs.get(name)
         if not isinstance(run, ScenarioRun):
@@ -52,22 +63,29 @@ def adaptation_gain(agent: Any, runs: Mapping[str, ScenarioRun | str]) -> dict[s
         frozen = _condition_costs(run_scenario(make_twin(), run.scenario))
         for cond, (j_adaptive, mass) in _condition_costs(run).items():
             j_frozen = frozen[cond][0]
+            idx = condition_indices(name, None, len(j_adaptive))
+            boot = j_frozen[idx].mean(axis=1) / j_adaptive[idx].mean(axis=1)
             conditions.append(
                 {
                     "scenario": name,
                     "condition": cond,
                     "rider_mass": mass,
-                    "J_frozen": j_frozen,
-                    "J_adaptive": j_adaptive,
-                    "gain": j_frozen / j_adaptive,
+                    "J_frozen": float(j_frozen.mean()),
+                    "J_adaptive": float(j_adaptive.mean()),
+                    "gain": float(j_frozen.mean() / j_adaptive.mean()),
+                    "ci": _interval(boot),
                 }
             )
+            resampled.append(boot)
     if not conditions:
         return None
     # mass-step starts at the nominal rider and changes it: every one of its conditions is off-nominal.
-    off = [c["gain"] for c in conditions if c["scenario"] == "mass-step" or c["rider_mass"] != NOMINAL_MASS]
-    summary = math.exp(float(np.mean(np.log(off)))) if off else None
-    return {"summary": summary, "conditions": conditions}
+    off = [i for i, c in enumerate(conditions) if c["scenario"] == "mass-step" or c["rider_mass"] != NOMINAL_MASS]
+    if not off:
+        return {"summary": None, "summary_ci": None, "conditions": conditions}
+    summary = math.exp(float(np.mean([math.log(conditions[i]["gain"]) for i in off])))
+    boot_summary = np.exp(np.mean(np.log(np.stack([resampled[i] for i in off])), axis=0))
+    return {"summary": summary, "summary_ci": _interval(boot_summary), "conditions": conditions}
 
 
 def adaptation_markdown(rows: list[dict[str, Any]]) -> list[str]:
@@ -80,17 +98,25 @@ def adaptation_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "## Adaptation gain: J(frozen twin) / J(adaptive), per condition",
         "",
         "The frozen twin is the same agent with its learning rates at 0 (for MRAC: the LQR). Above 1 the "
-        "adaptation lowers the cost; summary: geometric mean over the off-nominal conditions.",
+        "adaptation lowers the cost; summary: geometric mean over the off-nominal conditions. Brackets: 95 % "
+        "paired bootstrap interval over the seeds (the board's resamples).",
         "",
-        "| agent | scenario | condition | J frozen | J adaptive | gain |",
+        "| agent | scenario | condition | J frozen | J adaptive | gain [95 % CI] |",
         "|---|---|---|---|---|---|",
     ]
     for r in rows:
         for c in r["adaptation"]["conditions"]:
             out.append(
                 f"| {r['agent']} | {c['scenario']} | {c['condition']} | {c['J_frozen']:.4g} | "
-                f"{c['J_adaptive']:.4g} | {c['gain']:.3f} |"
+                f"{c['J_adaptive']:.4g} | {c['gain']:.3f}{_ci(c.get('ci'))} |"
             )
         summary = r["adaptation"]["summary"]
-        out.append(f"| {r['agent']} | **summary** | off-nominal | | | **{summary:.3f}** |")
+        if summary is not None:
+            ci = _ci(r["adaptation"].get("summary_ci"))
+            out.append(f"| {r['agent']} | **summary** | off-nominal | | | **{summary:.3f}**{ci} |")
     return out
+
+
+def _ci(ci: Any) -> str:
+    """`` [lo, hi]`` of a stored interval (3 decimals), or nothing for a row written without one."""
+    return f" [{ci[0]:.3f}, {ci[1]:.3f}]" if ci else ""

@@ -92,10 +92,19 @@ def test_mrac_statespace_is_the_reference_model() -> None:
     agent = MRACAgent()
     cl = closed_loop(agent)
     np.testing.assert_allclose(_sorted(cl.poles()), _sorted(np.linalg.eigvals(agent._Amd)), atol=1e-9)
-    # P solves the Lyapunov equation of Eqs. 54–55 with Q_L = the cost weights (unit-consistent).
-    Q_L = CostWeights().state_matrix
+    # P solves the Lyapunov equation of Eqs. 54–55 with Q_L = Q + Kᵀ R K of the cost weights: eᵀ P e is the
+    # cost-to-go of the LQR policy, and P B is (nearly) the LQR gain direction R K (exactly for the continuous K).
+    w = CostWeights()
+    R = w.effort / agent.max_force**2
+    Q_L = w.state_matrix + R * agent.K.T @ agent.K
+    np.testing.assert_allclose(agent.lyapunov_Q, Q_L, rtol=1e-12)
     np.testing.assert_allclose(agent.Am.T @ agent.P + agent.P @ agent.Am, -Q_L, atol=1e-8)
     assert np.all(np.linalg.eigvalsh(agent.P) > 0)
+    ratio = agent._PB / (R * agent.K[0])
+    np.testing.assert_allclose(ratio, 1.09, atol=0.025)  # measured 1.11 / 1.11 / 1.07 / 1.09
+    # The cost weights alone (the previous Q_L) tilt the adaptation away from the θ channel: 0.61 / 0.48 / 0.22 / 0.36.
+    old = MRACAgent(lyapunov_Q=w.state_matrix)
+    np.testing.assert_allclose(old._PB / (R * agent.K[0]), [0.61, 0.48, 0.22, 0.36], atol=0.01)
     # Per-channel rates Γ_i = γ F² / d_i²: the θ channel 100× the x channel.
     assert agent.rates[2] == pytest.approx(100.0 * agent.rates[0])
     table2 = MRACAgent.paper_table2()

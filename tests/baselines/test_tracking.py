@@ -50,13 +50,18 @@ def test_pid_is_slower_and_costlier_than_lqr() -> None:
 
 
 def test_lqr_is_optimal_for_the_reward_near_the_upright() -> None:
-    """Small step: the LQR (same weights as the reward) beats every other agent's return."""
+    """Small step: the LQR (same weights as the reward) beats every non-adaptive agent's return.
+
+    MRAC, started at the LQR's gains, adapts to the small sampled-data / nonlinear model error at
+    the nominal rider: measured returns LQR −1.1750343, MRAC −1.1750337 (5·10⁻⁷ relative), PID −1.2633.
+    """
     returns = {}
     for agent in (LQRAgent(), MRACAgent(), PIDAgent()):
         env = gym.make("Segway-v0", rider_mass_range=None)
         ep = rollout(agent, env, seed=0, options={"reference": "step", "initial_state": [0.05, 0.0, 0.02, 0.0]})
         returns[agent.name] = ep.rewards.sum()
-    assert returns["LQR"] >= max(returns.values()) - 1e-9
+    assert returns["LQR"] > returns["PID"]
+    assert returns["MRAC"] == pytest.approx(returns["LQR"], rel=1e-5)
 
 
 @pytest.mark.parametrize("rider_mass", MASSES)
@@ -75,7 +80,7 @@ def test_mrac_adaptation_lowers_the_step_cost_off_nominal() -> None:
     """Adaptation at work: MRAC's 1 m step costs less than its frozen twin (the LQR) at every off-nominal mass.
 
     Measured cost (sum of the env's per-step cost) at 40 / 70 / 100 / 130 / 160 kg: LQR 1.4175 / 1.4204 /
-    1.4600 / 1.5646 / 1.8045, MRAC 1.3865 / 1.4131 / 1.4600 / 1.5470 / 1.6816; Table 2 (paper_table2)
+    1.4600 / 1.5646 / 1.8045, MRAC 1.3827 / 1.4095 / 1.4600 / 1.5417 / 1.6676; Table 2 (paper_table2)
     1.4145 / 1.4195 / 1.4600 / 1.5625 / 1.7908, barely adapting.
     """
 
@@ -92,7 +97,7 @@ def test_mrac_adaptation_lowers_the_step_cost_off_nominal() -> None:
     off = np.array(MASSES) != 100.0
     assert mrac[~off] == pytest.approx(lqr[~off], rel=1e-6)  # nominal rider: nothing to adapt
     assert np.all(mrac[off] < lqr[off])
-    assert lqr[-1] / mrac[-1] > 1.05  # 160 kg: 7 % cheaper
+    assert lqr[-1] / mrac[-1] > 1.07  # 160 kg: 8 % cheaper
     assert np.all(lqr[off] / table2[off] < 1.01)  # Table 2's rates in the paper's units barely adapt
 
 
@@ -106,7 +111,7 @@ def test_actuation_delay_record(delay: int, expected_falls: set[str]) -> None:
         "LQR": LQRAgent(),
         "Kalman-LQR": ObserverLQRAgent(),
         "MRAC": MRACAgent(),
-        "MRAC γ=100": MRACAgent(gamma=100.0),  # 20× the default rate: still up (projection bounds the gains)
+        "MRAC γ=100": MRACAgent(gamma=100.0),  # 100× the default rate: still up (projection bounds the gains)
         "MPC": MPCAgent(),
         "PID": PIDAgent(),
     }
