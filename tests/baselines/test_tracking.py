@@ -19,7 +19,7 @@ MASSES = (40.0, 70.0, 100.0, 130.0, 160.0)
 
 # 1 m step from rest at the nominal 100 kg rider: (settling time 2 % bound s, steady-state error bound m).
 # Measured: LQR 2.87 s / <0.1 mm, Kalman-LQR 2.83 s / ~9 mm (sensor noise makes the cart wander),
-# MRAC 2.86 s / <0.1 mm, PID 4.45 s / 13 mm (its slow angle-integrator mode is still decaying at 10 s).
+# MRAC 2.85 s / 0.4 mm, PID 4.45 s / 13 mm (its slow angle-integrator mode is still decaying at 10 s).
 NOMINAL_STEP = {
     "LQRAgent": (3.2, 1e-3),
     "LQRFeedForwardAgent": (3.2, 1e-3),  # the same step response (ṙ = 0)
