@@ -98,7 +98,8 @@ class MRACAgent(ClassicalAgent):
       fast transient) does not make the update large;
     - dead zone on :math:`\|e\|_{Q_L} = \sqrt{e^T Q_L e}` (``dead_zone``, default 0.003),
       continuous at its edge: sensor noise and tiny model errors do not adapt. 0.01 kept
-      adaptation off on the slow (0.35 rad/s) sines of ``mass-step`` and the middle masses;
+      adaptation (nearly) off on the slow 0.35 rad/s sines of ``mass-step`` and of the 80 / 120 kg
+      riders (gains 1.000 with ``Q_L = Q``; 0.990 / 1.005 and 1.000 with this ``Q_L`` at ``γ = 1.5``, 1–4 seeds);
     - ``modification`` (default ``"both"``): σ-modification towards the design gains (``sigma``,
       1/s) and a per-gain projection onto :math:`|\hat\vartheta_i - \hat\vartheta_i(0)| \le
       \rho\,\max(|\hat\vartheta_i(0)|, 1)` (``projection_radius`` ρ, default 0.1); ``"sigma"``,
@@ -112,10 +113,11 @@ class MRACAgent(ClassicalAgent):
     off 1.022, cargo on 0.979; geometric mean over the 14 off-nominal conditions 1.013. Below 1 is
     not a tuning defect: the adaptation does what MRAC is for, it makes every rider follow the
     reference model (with the previous ``Q_L = Q`` and no dead zone the sine's ``J`` was
-    0.309–0.314 at every mass of 40–160 kg, the nominal rider's 0.309, 1 seed), and a heavier rider under the frozen LQR gain follows the sine *better* than that
-    lagging model: at 160 kg ``J`` is 0.308 frozen, 0.324 adapted, 0.327 for the nominal rider
-    (who is the model), so following the model costs ``J``. The issue fixes the
-    reference model to the LQR's closed loop, so this is left as measured. The rate is capped by
+    0.309–0.314 at every mass of 40–160 kg, the nominal rider's 0.309, 1 seed), and a heavier
+    rider under the frozen LQR gain follows the sine *better* than that lagging model: at 160 kg
+    ``J`` is 0.308 frozen, 0.324 adapted, 0.327 for the nominal rider (who is the model), so
+    following the model costs ``J``. The issue fixes the reference model to the LQR's closed
+    loop, so this is left as measured. The rate is capped by
     the 40 ms ``delay``: there the nominal rider has only unmodelled dynamics, and the faster the
     adaptation the more it chases them (``delay`` ``J`` ratio frozen / adaptive 0.958 at ``γ = 1``,
     0.916 at 1.5, 0.23 at 3, 0.085 at 10, 8 seeds), while the step gains grow only from 1.079 to
