@@ -81,11 +81,13 @@ class MPCAgent(ClassicalAgent):
 
     Measured
     --------
-    ``tilt`` scenario (hold ``r = 0`` from ±0.2, ±0.3, ±0.35 rad; 6000 control steps): 106 rows
-    needed a QP (the ±500 N limit binds in the first periods from ±0.35 rad), 2.3 ms per solve on
-    average, p95 6.0 ms (load average ≈ 5 on 2 cores); no fall; the cost equals the LQR's to four
-    digits. The 175 N of the ``saturation`` scenario is not told to any agent: there the MPC is the
-    clipped LQR unless built with ``force_limit=175.0``. ``tilt_penalty`` 10⁴ instead of 100 made
+    ``tilt`` scenario (hold ``r = 0`` from ±0.2, ±0.3, ±0.35 rad), version 2, on an idle machine
+    (load average 0.3, 2 cores): 636 of 36 000 row-steps needed a QP (the ±500 N limit binds in
+    the first periods from ±0.35 rad), 0.58 ms per solve on average (median 0.47, p95 1.10, max
+    3.58 ms); no fall; the cost equals the LQR's to four digits. ``make bench``
+    (:mod:`benchmarks.mpc`) repeats the measurement and writes it to ``BENCHMARKS.md``. The 175 N of the ``saturation``
+    scenario is not told to any agent: there the MPC is the clipped LQR unless built with
+    ``force_limit=175.0``. ``tilt_penalty`` 10⁴ instead of 100 made
     OSQP's iterations 5× as many.
 
     Parameters

@@ -8,6 +8,7 @@ import sys
 import time
 from collections.abc import Sequence
 
+from benchmarks.mpc import MPCSolveResult, measure_mpc
 from benchmarks.report import Results, render, write_atomic
 from benchmarks.suite import (
     machine_info,
@@ -27,6 +28,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--no-leaderboard", action="store_true", help="skip the segway-leaderboard wall-time measurement"
     )
+    parser.add_argument("--no-mpc", action="store_true", help="skip the MPC solve-time measurement")
     parser.add_argument(
         "--leaderboard-timeout", type=float, default=150.0, help="stop segway-leaderboard after this many s"
     )
@@ -54,6 +56,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         vector = measure_vector()
         log("PPO and SAC")
         training = measure_training()
+    mpc: MPCSolveResult | None = None
+    if not args.no_mpc:
+        log("MPC solve time (tilt scenario)")
+        mpc = measure_mpc("tilt", episodes=1 if args.quick else None)
     if args.no_leaderboard:
         from benchmarks.suite import LeaderboardResult
 
@@ -64,7 +70,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     machine["load_end"] = _load()
     command = "python -m benchmarks" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip()
     text = render(
-        Results(machine, single, vector, training, compile_s, board, command.strip(), time.perf_counter() - start)
+        Results(machine, single, vector, training, compile_s, board, command.strip(), time.perf_counter() - start, mpc)
     )
     print(text)
     write_atomic(args.output, text + "\n")

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from benchmarks.mpc import MPCSolveResult
 from benchmarks.suite import (
     RHS_NAME,
     RK4_NAME,
@@ -40,6 +41,7 @@ class Results:
     leaderboard: LeaderboardResult
     command: str
     wall_s: float
+    mpc: MPCSolveResult | None = None
 
 
 def _fmt_rate(value: float | None) -> str:
@@ -156,6 +158,7 @@ def render(res: Results) -> str:
         f"| full leaderboard (`{command}`) | {wall} | {lb.note} |",
         "",
     ]
+    lines += _mpc_lines(res.mpc)
     single_ratio = single["Segway-v0"] / cart
     big = max(v.sizes)
     c_big = v.sps[cp][big]
@@ -179,6 +182,31 @@ def render(res: Results) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _mpc_lines(mpc: MPCSolveResult | None) -> list[str]:
+    """The MPC solve-time table (:mod:`benchmarks.mpc`), or a line saying it was not measured."""
+    if mpc is None:
+        return ["## MPC solve time", "", "Not measured in this run (`--no-mpc`).", ""]
+    s = mpc.summary()
+
+    def ms(v: float) -> str:
+        return "n/a" if v != v else f"{v:.2f}"  # NaN: no QP was solved
+
+    return [
+        f"## MPC solve time: `MPCAgent` on the `{mpc.scenario}` scenario (evaluator episodes)",
+        "",
+        "| episodes | row-steps | QPs solved | fallbacks | mean ms / solve | median | p95 | max "
+        "| QP ms per row-step (amortised) | scenario wall time |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        f"| {mpc.episodes} | {mpc.rows} | {mpc.qps} | {mpc.fallbacks} | {ms(s['mean'])} | {ms(s['median'])} "
+        f"| {ms(s['p95'])} | {ms(s['max'])} | {s['per_row']:.4f} | {mpc.wall_s:.1f} s |",
+        "",
+        "One OSQP `solve` per row whose predicted LQR plan would break a constraint, timed with "
+        "`time.perf_counter` (setup excluded); every other row-step is the LQR's matrix product. The issue's "
+        "aim is <= 2 ms per solve.",
+        "",
+    ]
 
 
 def write_atomic(path: str | os.PathLike[str], text: str) -> None:

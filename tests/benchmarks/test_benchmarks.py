@@ -85,6 +85,36 @@ def test_quick_run_writes_the_report_with_ratios(tmp_path: Path, capsys: pytest.
         "compile (empty cache): ",
         "numba threads: 1 and all",
         "## Targets",
+        "## MPC solve time: `MPCAgent` on the `tilt v",
+        "QPs solved",
     ):
         assert needle in text
     assert "ratio to CartPole-v1" in text and "skipped (--no-leaderboard)" in text
+
+
+def test_mpc_solve_time_measurement_counts_every_solve() -> None:
+    """The structure of the MPC figure (not a timing threshold): one timed solve per QP row, consistent summary."""
+    from benchmarks.mpc import measure_mpc
+    from benchmarks.report import _mpc_lines
+
+    res = measure_mpc("tilt", episodes=1)
+    assert res.scenario.startswith("tilt v") and res.episodes == 6
+    assert res.rows == 6 * 1000  # the MPC keeps every rider up from ±0.2, ±0.3, ±0.35 rad
+    assert 0 < res.qps < res.rows and len(res.solve_ms) == res.qps and res.fallbacks == 0
+    s = res.summary()
+    assert 0.0 < s["median"] <= s["p95"] <= s["max"] and s["mean"] <= s["max"]
+    assert s["per_row"] == pytest.approx(sum(res.solve_ms) / res.rows)
+    table = "\n".join(_mpc_lines(res))
+    assert f"| 6 | 6000 | {res.qps} | 0 |" in table and "QPs solved" in table
+
+
+def test_mpc_measurement_without_a_binding_constraint_reports_no_solve() -> None:
+    from benchmarks.mpc import measure_mpc
+    from benchmarks.report import _mpc_lines
+
+    res = measure_mpc("step", episodes=1)
+    assert res.qps == 0 and res.solve_ms == () and res.rows == 1000
+    s = res.summary()
+    assert s["per_row"] == 0.0 and all(np.isnan(s[k]) for k in ("mean", "median", "p95", "max"))
+    assert "| n/a | n/a | n/a | n/a | 0.0000 |" in "\n".join(_mpc_lines(res))
+    assert "Not measured" in "\n".join(_mpc_lines(None))

@@ -1,0 +1,95 @@
+"""MPC solve time: every OSQP solve of :class:`baselines.MPCAgent` on one evaluator scenario.
+
+The MPC calls OSQP only in the rows whose predicted LQR plan would break a constraint (the LQR
+elsewhere), so two figures matter: the time of one QP solve (mean, median, p95, max; setup
+excluded, ``time.perf_counter`` around ``solve``, as :attr:`baselines.MPCAgent.solve_times`
+records it) and the QP time amortised over every row-step the agent was asked for. The episodes
+run through the evaluator itself (:func:`eval.runner.run_scenario`), so the QPs are the board's.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["MPCSolveResult", "measure_mpc"]
+
+
+@dataclass(frozen=True)
+class MPCSolveResult:
+    """OSQP solve times of the MPC on one scenario.
+
+    Attributes
+    ----------
+    scenario : str
+        ``name vN`` of the evaluator scenario that was run.
+    episodes : int
+        Episodes run.
+    rows : int
+        Row-steps the agent computed (one per episode and control period).
+    qps : int
+        Row-steps that needed a QP (a constraint would bind); ``len(solve_ms)`` solves were timed.
+    fallbacks : int
+        Solves that did not reach OSQP's "solved" and used the clipped LQR force instead.
+    solve_ms : tuple of float
+        Every solve's time, ms, in call order.
+    wall_s : float
+        Wall time of the whole scenario run (env stepping and everything around it), s.
+    """
+
+    scenario: str
+    episodes: int
+    rows: int
+    qps: int
+    fallbacks: int
+    solve_ms: tuple[float, ...]
+    wall_s: float
+
+    def summary(self) -> dict[str, float]:
+        """``mean``, ``median``, ``p95``, ``max`` ms per solve and ``per_row`` (QP ms per row-step); NaN without solves."""
+        t = np.asarray(self.solve_ms, dtype=np.float64)
+        if t.size == 0:
+            nan = float("nan")
+            return {"mean": nan, "median": nan, "p95": nan, "max": nan, "per_row": 0.0}
+        return {
+            "mean": float(t.mean()),
+            "median": float(np.median(t)),
+            "p95": float(np.percentile(t, 95)),
+            "max": float(t.max()),
+            "per_row": float(t.sum() / self.rows) if self.rows else float("nan"),
+        }
+
+
+def measure_mpc(scenario: str = "tilt", episodes: int | None = None) -> MPCSolveResult:
+    """Run :class:`baselines.MPCAgent` on the evaluator scenario ``scenario`` and collect its solve times.
+
+    Parameters
+    ----------
+    scenario : str
+        A registered scenario name (:data:`eval.scenarios.SCENARIO_NAMES`); ``tilt`` (large initial
+        tilts, where the force limit binds) is where the MPC solves QPs on the board.
+    episodes : int, optional
+        Seeds per condition instead of the scenario's default (a smoke run); must be >= 1.
+    """
+    from baselines import MPCAgent
+    from eval.runner import run_scenario
+    from eval.scenarios import get_scenario, scenario_with_episodes
+
+    spec = get_scenario(scenario)
+    if episodes is not None:
+        spec = scenario_with_episodes(spec, episodes)
+    agent = MPCAgent()
+    start = time.perf_counter()
+    run = run_scenario(agent, spec)
+    wall = time.perf_counter() - start
+    return MPCSolveResult(
+        scenario=f"{spec.name} v{spec.version}",
+        episodes=len(run.episodes),
+        rows=agent.rows,
+        qps=agent.qp_rows,
+        fallbacks=agent.fallbacks,
+        solve_ms=tuple(1e3 * t for t in agent.solve_times),
+        wall_s=wall,
+    )
