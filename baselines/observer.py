@@ -14,6 +14,7 @@ from baselines._common import (
     ClassicalAgent,
     FloatArray,
     State,
+    check_nonnegative,
     check_positive,
     require_stable,
 )
@@ -45,30 +46,56 @@ class ObserverLQRAgent(ClassicalAgent):
 
     The agent sees only ``y = [x, θ] + v`` (paper Eq. 13, ``C = OUTPUT_MATRIX``) and the
     reference; it reconstructs ``ẋ`` and ``θ̇`` with a steady-state discrete Kalman filter on the
-    exact ZOH model :math:`(A_d, B_d)` at ``dt``, in the *current-estimate* form (the measurement
-    taken at step ``k`` corrects the estimate used at step ``k``, no extra period of lag):
+    exact ZOH model :math:`(A_d, B_d)` at ``dt``, augmented by one disturbance state ``d`` (N): a
+    force at the cart that the filter models as a random walk (an integrating disturbance). In
+    the *current-estimate* form (the measurement taken at step ``k`` corrects the estimate used
+    at step ``k``, no extra period of lag), with :math:`z = [s;\ d]`:
 
     .. math::
 
-        \hat s_{k|k} = \hat s_{k|k-1} + M (y_k - C \hat s_{k|k-1}), \qquad
-        F_k = -K \hat s_{k|k} + K_r r_k, \qquad
-        \hat s_{k+1|k} = A_d \hat s_{k|k} + B_d F_k .
+        \hat z_{k|k} = \hat z_{k|k-1} + M (y_k - C_f \hat z_{k|k-1}), \qquad
+        F_k = -K \hat s_{k|k} + K_r r_k\ [-\ \hat d_{k|k}], \qquad
+        \hat z_{k+1|k} = A_f \hat z_{k|k} + B_f F_k ,
 
-    This is paper Eq. 32 sampled, with the control law of Eq. 33. ``M = P Cᵀ (C P Cᵀ + R_v)⁻¹``
+    with :math:`A_f = [[A_d, B_d], [0, 1]]`, :math:`B_f = [B_d; 0]`, :math:`C_f = [C, 0]`. This is
+    paper Eq. 32 sampled, with the control law of Eq. 33. ``M = P C_fᵀ (C_f P C_fᵀ + R_v)⁻¹``
     comes from the a-priori covariance ``P`` returned by :func:`control.dlqe` (whose own gain
-    ``L = A_d M`` is the one-step predictor form). Noise model:
+    ``L = A_f M`` is the one-step predictor form). Noise model, one channel per place a
+    disturbance enters:
 
     - measurement noise ``R_v = diag(noise_std²)``, by default the std of ``SegwayMeasured-v0``
       (:data:`segway_env.env.DEFAULT_MEASURED_NOISE`, 5 mm and 2 mrad);
-    - process noise on the two directions disturbances enter (:func:`disturbance_inputs`): a
-      force at the cart, std ``process_noise_std`` N (default 100 N; unmodelled forces, a slope's
-      gravity component, the rider-mass mismatch), and a push at the rider's centre of mass, std
-      ``push_noise_std`` N (default 200 N; pushes, terrain bumps felt through the rider).
-      Modelling only the cart force (as before) left an error mode at −1.59 ± 0.84j rad/s,
-      hardly faster than the regulator's dominant pair and slower than its other poles: a push
-      enters in a direction the filter did not expect, and the estimate lagged it. With both channels the nominal error poles, as ``ln(z)/dt``, are
-      −40.6 ± 40.5j and −12.8 ± 12.8j rad/s, all faster than every regulator pole (−12.55,
-      −5.26, −1.18 ± 0.77j) and 10× the dominant pair.
+    - white process noise on the two directions of :func:`disturbance_inputs`: a force at the
+      cart, std ``process_noise_std`` (default 25 N per sample), and a push at the rider's centre
+      of mass, std ``push_noise_std`` (default 200 N; the column is read off the env's physics);
+    - the slope / terrain force ``d``: a grade under the wheel tilts the ground's reaction, so it
+      pushes horizontally at the contact, i.e. along the force's own column ``B_d``; it lasts as
+      long as the wheel climbs, so it is a state, ``d_{k+1} = d_k + w``, with ``w`` of std
+      ``slope_noise_std`` (default 100 N per sample). ``slope_noise_std=0`` drops the state.
+
+    Why the terrain force is a state (measured on ``rough-terrain``, the previous model: cart
+    100 N and push 200 N white, no ``d``): 10 of 32 riders fell where the full-state LQR drops
+    1. The sensor noise there is what the filter assumes (std 5.0 mm / 2.0 mrad, kurtosis 3.0,
+    no outliers); the model residual of the true states, ``s_{k+1} − A_d s_k − B_d F_k``, is
+    explained by the two channels to 0.2 %, but its cart-force part has std 138 N (p99 358 N)
+    and is *coloured* (autocorrelation 0.46 at one period, 0.32 at 0.2 s; correlation 0.57 with
+    the grade force ``−(M + m) g h'(x)`` of the bumps). White noise cannot represent a force that
+    lasts the 0.3 s of a bump: the estimate of ``ẋ`` erred by 0.15–0.6 m/s RMS per episode (up to
+    4 m/s), correlated −0.65 with the grade force. On the linear model a constant 50 N at the cart
+    leaves the old filter's ``ẋ`` / ``θ̇`` estimates 0.098 m/s / 0.053 rad/s off for good; with
+    ``d`` the estimate is exact and ``d̂ → 50 N`` (tested).
+
+    ``compensate=True`` also subtracts ``d̂`` from the force (disturbance-observer control, offset
+    free). It is off by default: on ``rough-terrain`` it keeps every rider up (0 of 32), but the
+    filter believes the commanded force acts at once and in full, so under the 40 ms
+    ``actuation_delay`` and the 175 N ``saturation`` (neither told to the agent) ``d̂`` learns the
+    actuator's error and the compensation feeds it back (measured with the defaults: see the
+    README).
+
+    Error poles, as ``ln(z)/dt`` (nominal rider): −68.6, −35.0 ± 59.4j, −12.9 ± 12.8j rad/s; the
+    slowest is faster than every regulator pole (−12.55, −5.26, −1.18 ± 0.77j) and 10.9× the
+    dominant pair. The previous model (``process_noise_std=100, slope_noise_std=0``) had
+    −40.6 ± 40.5j, −12.8 ± 12.8j; the cart force alone, −1.59 ± 0.84j (slower than the regulator).
 
     The filter is fed the force the agent *commanded*, clipped to ``±max_force`` (and to
     ``±force_limit`` if the agent is told the actuator limit): the agent cannot see the applied
@@ -76,24 +103,29 @@ class ObserverLQRAgent(ClassicalAgent):
     a force that has not acted yet — and the estimate is biased during every transient.
 
     By the separation principle the nominal closed loop has the poles of ``A_d − B_d K`` (the
-    LQR) and of ``A_d − L C`` (the filter); both are checked at construction.
+    LQR) and of ``A_f − L C_f`` (the filter), with or without compensation; both are checked at
+    construction.
 
     Memory (``state``)
     ------------------
-    ``(s_pred,)``: the a-priori estimate :math:`\hat s_{k|k-1}`, shape ``(n, 4)``. A fresh episode
-    starts from the first measurement with zero velocities, :math:`[y_x, 0, y_\theta, 0]`. The
-    a-posteriori estimate of the last call is kept in :attr:`last_estimate` for plots.
+    ``(z_pred,)``: the a-priori estimate :math:`\hat z_{k|k-1} = [x, ẋ, θ, θ̇, d]`, shape
+    ``(n, 5)`` (``(n, 4)`` with ``slope_noise_std=0``). A fresh episode starts from the first
+    measurement with zero velocities and ``d = 0``. The a-posteriori estimates of the last call
+    are kept in :attr:`last_estimate` (the state, ``(n, 4)``) and :attr:`last_disturbance`
+    (``d̂``, N) for plots.
 
-    Measured (``tests/baselines/test_tracking.py``)
-    ------------------------------------------------
-    1 m step on ``SegwayMeasured-v0`` with its default noise, nominal rider: 2 % settling time
-    2.89 s (the full-state LQR: 2.87 s), steady-state error about 6 mm (the sensor noise makes the
-    cart wander slowly by a few mm); across 40–160 kg the settling time spreads over 2.9–6.1 s and
-    it never falls. From an estimate 0.3 m, 0.5 m/s, 0.05 rad and 0.4 rad/s wrong the position and
-    tilt errors are at the noise level (RMS below 7.5 mm, 3 mrad) after 1 s. On the benchmark
-    (8 seeds): ``push`` scores 1.10 against MRAC (the cart-force-only model: 0.26); on
-    ``rough-terrain`` 3 of 8 riders still fall where the LQR drops none (a cart-force std of 300 N
-    brings that to 1 of 8 at 12–40 % more cost on ``step``, ``noise`` and ``push``).
+    Measured
+    --------
+    On the board (32 seeds per condition, ``eval.leaderboard``): ``rough-terrain`` 1 of 32
+    riders fall (the LQR: 1; on 96 seeds 2 against the LQR's 3), ``push`` scores 0.77 against
+    MRAC. The price of the faster ``ẋ`` estimate is sensor noise in the force: on the 10 default
+    scenarios ``J`` is 6–50 % above the previous model's (geometric mean 24 %; most on the
+    low-cost ``sine`` and ``mass-step``, least on ``tilt``), see the README. 1 m step on
+    ``SegwayMeasured-v0`` with its default noise (``tests/baselines/test_tracking.py``): 2 %
+    settling time 2.89 s at the nominal rider (the full-state LQR: 2.87 s), steady-state error
+    about 6 mm (the sensor noise makes the cart wander by a few mm); 5.77 / 5.71 / 3.80 / 4.16 s
+    at 40 / 70 / 130 / 160 kg, no fall; no fall on the default ``SegwayMeasured-v0`` either
+    (seeds 0–19; the previous filter dropped 1).
 
     Parameters
     ----------
@@ -102,9 +134,14 @@ class ObserverLQRAgent(ClassicalAgent):
     noise_std : (float, float)
         Measurement noise std of position (m) and tilt (rad) assumed by the filter.
     process_noise_std : float
-        Std of the force disturbance at the cart assumed by the filter, N per sample.
+        Std of the white force disturbance at the cart assumed by the filter, N per sample.
     push_noise_std : float
         Std of the push at the rider's centre of mass assumed by the filter, N per sample.
+    slope_noise_std : float
+        Std of the per-sample change of the slope / terrain force ``d`` at the cart, N; 0 drops
+        the state (the four-state filter).
+    compensate : bool
+        Subtract the estimate ``d̂`` from the force (needs ``slope_noise_std > 0``).
     force_limit : float, optional
         Actuator saturation the agent knows about, N; the filter's input is clipped to it.
     """
@@ -121,8 +158,10 @@ class ObserverLQRAgent(ClassicalAgent):
         dt: float = DT,
         weights: CostWeights | None = None,
         noise_std: Sequence[float] = DEFAULT_MEASURED_NOISE,
-        process_noise_std: float = 100.0,
+        process_noise_std: float = 25.0,
         push_noise_std: float = 200.0,
+        slope_noise_std: float = 100.0,
+        compensate: bool = False,
         force_limit: float | None = None,
     ) -> None:
         super().__init__(max_force=max_force, dt=dt)
@@ -138,33 +177,65 @@ class ObserverLQRAgent(ClassicalAgent):
             )
         self.noise_std = (float(std[0]), float(std[1]))
         self.process_noise_std = check_positive("process_noise_std", process_noise_std, "N")
+        self.push_noise_std = check_positive("push_noise_std", push_noise_std, "N")
+        self.slope_noise_std = check_nonnegative("slope_noise_std", slope_noise_std, "N per sample")
+        if not isinstance(compensate, bool):
+            raise TypeError(f"compensate must be a bool, got {compensate!r} ({type(compensate).__name__})")
+        if compensate and self.slope_noise_std == 0.0:
+            raise ValueError(
+                "compensate=True needs a disturbance state to compensate, but slope_noise_std=0.0; "
+                "pass slope_noise_std > 0 or compensate=False"
+            )
+        self.compensate = compensate
         self.force_limit = (
             None if force_limit is None else min(check_positive("force_limit", force_limit, "N"), self.max_force)
         )
         self.C = np.array(OUTPUT_MATRIX)
         Rv = np.diag(std**2)
-        self.push_noise_std = check_positive("push_noise_std", push_noise_std, "N")
         #: Noise input matrix (ZOH), columns: force at the cart, push at the rider's centre of mass, shape (4, 2).
         self.G: FloatArray = disturbance_inputs(self.params, self.dt)
-        Qn = np.diag([self.process_noise_std**2, self.push_noise_std**2])
-        L, P, est_poles = control.dlqe(self.Ad, self.G, self.C, Qn, Rv)
-        #: A-priori steady-state error covariance of the filter, shape (4, 4).
+        # The filter's model: the plant plus, with slope_noise_std > 0, a random-walk force d at the cart.
+        n = 5 if self.slope_noise_std > 0.0 else 4
+        self.n_filter = n
+        #: The filter's model ``(A_f, B_f, C_f)``: ``(Ad, Bd, C)``, augmented by ``d`` when modelled.
+        self.Af: FloatArray = np.eye(n)
+        self.Af[:4, :4] = self.Ad
+        self.Bf: FloatArray = np.zeros((n, 1))
+        self.Bf[:4] = self.Bd
+        self.Cf: FloatArray = np.zeros((2, n))
+        self.Cf[:, :4] = self.C
+        Gf = np.zeros((n, n - 2))
+        Gf[:4, :2] = self.G
+        noise = [self.process_noise_std**2, self.push_noise_std**2]
+        if n == 5:
+            self.Af[:4, 4:] = self.Bd  # d enters where the force does
+            Gf[4, 2] = 1.0
+            noise.append(self.slope_noise_std**2)
+        L, P, est_poles = control.dlqe(self.Af, Gf, self.Cf, np.diag(noise), Rv)
+        #: A-priori steady-state error covariance of the filter, shape (n, n) (n = 5 with ``d``).
         self.P: FloatArray = np.asarray(P)
-        #: Predictor gain of :func:`control.dlqe`, ``L = Ad M``, shape (4, 2).
+        #: Predictor gain of :func:`control.dlqe`, ``L = A_f M``, shape (n, 2).
         self.L: FloatArray = np.asarray(L)
-        #: Current-estimate (filter) gain, shape (4, 2).
-        self.M: FloatArray = self.P @ self.C.T @ np.linalg.inv(self.C @ self.P @ self.C.T + Rv)
-        #: Poles of the estimation error, eigenvalues of ``Ad − L C``.
+        #: Current-estimate (filter) gain, shape (n, 2).
+        self.M: FloatArray = self.P @ self.Cf.T @ np.linalg.inv(self.Cf @ self.P @ self.Cf.T + Rv)
+        #: Poles of the estimation error, eigenvalues of ``A_f − L C_f``.
         self.estimator_poles: FloatArray = np.asarray(est_poles)
         require_stable("ObserverLQRAgent (Kalman filter)", self.estimator_poles, discrete=True)
         self.poles: FloatArray = np.concatenate([self.lqr.poles, self.estimator_poles])
+        #: Gain on the filter's state: ``K`` on ``ŝ``, and 1 on ``d̂`` when it is compensated, shape (1, n).
+        self.Kf: FloatArray = np.zeros((1, n))
+        self.Kf[:, :4] = self.K
+        if n == 5 and compensate:
+            self.Kf[0, 4] = 1.0
         # Eq. 59 as in LQRAgent: the reference enters as K_r r (= K_1 r), r_dot is not used.
-        self._ref_map = np.zeros((4, 2))
+        self._ref_map = np.zeros((n, 2))
         self._ref_map[0, 0] = self.lqr.K_r / self.K[0, 0]
         self.last_estimate: FloatArray = np.zeros((0, 4))
+        #: The a-posteriori estimate of ``d`` (N) of the last call, shape (n,); zeros without ``d``.
+        self.last_disturbance: FloatArray = np.zeros(0)
 
     def _initial_state(self, obs: FloatArray) -> State | None:
-        s = np.zeros((obs.shape[0], 4))
+        s = np.zeros((obs.shape[0], self.n_filter))
         s[:, 0] = obs[:, 0]
         s[:, 2] = obs[:, 1]
         return (s,)
@@ -172,30 +243,31 @@ class ObserverLQRAgent(ClassicalAgent):
     def _control(self, obs: FloatArray, state: State | None) -> tuple[FloatArray, State | None]:
         if state is None:  # pragma: no cover - predict always passes a state for stateful agents
             raise RuntimeError("ObserverLQRAgent._control needs a state")
-        s_pred = state[0]
-        innovation = obs[:, :2] - s_pred @ self.C.T
+        s_pred = state[0]  # predict has checked its shape against _initial_state's
+        innovation = obs[:, :2] - s_pred @ self.Cf.T
         s_post = s_pred + innovation @ self.M.T
         error = s_post - obs[:, 2:] @ self._ref_map.T
-        force = -(error @ self.K.T)[:, 0]
+        force = -(error @ self.Kf.T)[:, 0]
         limit = self.max_force if self.force_limit is None else self.force_limit
         applied = np.clip(force, -limit, limit)
-        s_next = s_post @ self.Ad.T + applied[:, None] @ self.Bd.T
-        self.last_estimate = s_post
+        s_next = s_post @ self.Af.T + applied[:, None] @ self.Bf.T
+        self.last_estimate = s_post[:, :4]
+        self.last_disturbance = s_post[:, 4] if self.n_filter == 5 else np.zeros(s_post.shape[0])
         return force / self.max_force, (s_next,)
 
     def as_statespace(self) -> Any:
-        r"""The linear (unsaturated) observer-controller at ``dt``, state :math:`\hat s_{k|k-1}`.
+        r"""The linear (unsaturated) observer-controller at ``dt``, state :math:`\hat z_{k|k-1}`.
 
-        Inputs ``y_x, y_theta, r, r_dot``; output ``a``. With ``Φ = I − M C`` and
-        ``A_K = A_d − B_d K``: ``A = A_K Φ``, ``B = [A_K M, B_d K E]``, ``C = −K Φ / F_max``,
-        ``D = [−K M, K E] / F_max``, where ``E`` maps ``[r, ṙ]`` into the state.
+        Inputs ``y_x, y_theta, r, r_dot``; output ``a``. With ``Φ = I − M C_f``, the gain
+        ``K_f = [K, c]`` on the filter's state (``c = 1`` when ``d̂`` is compensated, else 0) and
+        ``A_K = A_f − B_f K_f``: ``A = A_K Φ``, ``B = [A_K M, B_f K_f E]``, ``C = −K_f Φ / F_max``,
+        ``D = [−K_f M, K_f E] / F_max``, where ``E`` maps ``[r, ṙ]`` into the state.
         """
-        I4 = np.eye(4)
-        phi = I4 - self.M @ self.C
-        AK = self.Ad - self.Bd @ self.K
-        KE = self.K @ self._ref_map
+        phi = np.eye(self.n_filter) - self.M @ self.Cf
+        AK = self.Af - self.Bf @ self.Kf
+        KE = self.Kf @ self._ref_map
         A = AK @ phi
-        B = np.hstack([AK @ self.M, self.Bd @ KE])
-        C = -(self.K @ phi) / self.max_force
-        D = np.hstack([-(self.K @ self.M), KE]) / self.max_force
+        B = np.hstack([AK @ self.M, self.Bf @ KE])
+        C = -(self.Kf @ phi) / self.max_force
+        D = np.hstack([-(self.Kf @ self.M), KE]) / self.max_force
         return self._statespace(A, B, C, D, self.dt)

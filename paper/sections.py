@@ -29,7 +29,8 @@ def observer(out: Path, claims: list[Claim]) -> None:
     agent = ObserverLQRAgent()
     env = gym.make("SegwayMeasured-v0", rider_mass_range=None)
     obs, info = env.reset(seed=0, options={"reference": "step", "initial_state": [0.0, 0.0, 0.02, 0.0]})
-    wrong: Any = ((info["state"] + np.array([0.2, 0.0, -0.02, 0.0]))[None, :],)
+    # The filter's a-priori state is [x, ẋ, θ, θ̇, d] (d: the terrain force at the cart, started at 0 N).
+    wrong: Any = (np.r_[info["state"] + np.array([0.2, 0.0, -0.02, 0.0]), 0.0][None, :],)
     times, true, est, meas = [], [], [], []
     state = wrong
     for _ in range(1000):
@@ -58,16 +59,19 @@ def observer(out: Path, claims: list[Claim]) -> None:
     _save(fig, out / FIGURES[2])
 
     # The paper's noise-free "error ~ 1e-16": the filter on its own linear model, exact start.
-    Ad, Bd, K, M, C = agent.Ad, agent.Bd, agent.K, agent.M, OUTPUT_MATRIX
+    # The filter's own model (Af, Bf, Cf) carries the terrain-force state d after the plant's four.
+    Ad, Bd, M, C = agent.Ad, agent.Bd, agent.M, OUTPUT_MATRIX
     x_lin = np.zeros(4)
-    s_pred = np.zeros(4)
+    s_pred = np.zeros(agent.n_filter)
+    target = np.zeros(agent.n_filter)
+    target[0] = 1.0
     lin_err = []
     for _ in range(1000):
-        post = s_pred + M @ (C @ x_lin - C @ s_pred)
-        force = float(-(K @ (post - np.array([1.0, 0.0, 0.0, 0.0])))[0])
-        lin_err.append(np.abs(C @ (x_lin - post)).max())
+        post = s_pred + M @ (C @ x_lin - agent.Cf @ s_pred)
+        force = float(-(agent.Kf @ (post - target))[0])
+        lin_err.append(np.abs(C @ x_lin - agent.Cf @ post).max())
         x_lin = Ad @ x_lin + Bd[:, 0] * force
-        s_pred = Ad @ post + Bd[:, 0] * force
+        s_pred = agent.Af @ post + agent.Bf[:, 0] * force
     lin_max = float(np.max(lin_err))
     clean = rollout(
         ObserverLQRAgent(),
@@ -75,7 +79,7 @@ def observer(out: Path, claims: list[Claim]) -> None:
         seed=0,
         options={"reference": "step", "initial_state": ZERO},
     )
-    clean_pred = np.array([m_[0][0] for m_ in clean.memories])  # memories[k]: a-priori estimate of states[k + 1]
+    clean_pred = np.array([m_[0][0][:4] for m_ in clean.memories])  # memories[k]: a-priori estimate of states[k + 1]
     clean_max = float(np.abs((clean_pred - clean.states[1:]) @ C.T).max())
 
     fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)

@@ -111,17 +111,50 @@ def test_observer_poles_are_what_the_docstring_says() -> None:
     """Every estimation-error pole is faster than every regulator pole; the slowest pair 10× the dominant one."""
     agent = ObserverLQRAgent()
     est, reg = _continuous(agent.estimator_poles), _continuous(agent.lqr.poles)
+    assert est.shape == (5,)  # [x, ẋ, θ, θ̇] and the terrain force d
     np.testing.assert_allclose(
-        _sorted(est), _sorted([-40.6 + 40.5j, -40.6 - 40.5j, -12.8 + 12.8j, -12.8 - 12.8j]), atol=0.1
+        _sorted(est), _sorted([-68.6, -35.0 + 59.4j, -35.0 - 59.4j, -12.9 + 12.8j, -12.9 - 12.8j]), atol=0.1
     )
     np.testing.assert_allclose(_sorted(reg), _sorted([-12.55, -5.26, -1.18 + 0.77j, -1.18 - 0.77j]), atol=0.01)
     assert est.real.max() < reg.real.min()
     assert est.real.max() < 10.0 * reg.real.max()
-    # The cart-force channel alone (the old noise model) leaves a mode at −1.59 ± 0.84j, not even 2× the dominant pair.
+    # The previous model (white cart 100 N and push 200 N, no d state), as the docstring reports it.
+    four = _continuous(ObserverLQRAgent(process_noise_std=100.0, slope_noise_std=0.0).estimator_poles)
+    np.testing.assert_allclose(
+        _sorted(four), _sorted([-40.6 + 40.5j, -40.6 - 40.5j, -12.8 + 12.8j, -12.8 - 12.8j]), atol=0.1
+    )
+    # The cart-force channel alone (the oldest model) leaves a mode at −1.59 ± 0.84j, not even 2× the dominant pair.
     old = control.dlqe(agent.Ad, agent.Bd, OUTPUT_MATRIX, np.array([[100.0**2]]), np.diag(np.square(agent.noise_std)))[
         2
     ]
     assert _continuous(old).real.max() > 2.0 * reg.real.max()
+
+
+def test_terrain_force_state_enters_along_the_force_and_removes_the_bias() -> None:
+    """A constant 50 N at the cart (linear model, no noise): d̂ finds it and the velocity estimates are exact;
+    the filter without d keeps them biased (0.098 m/s, 0.053 rad/s). Compensation makes the loop offset free."""
+    agent = ObserverLQRAgent()
+    np.testing.assert_array_equal(agent.Af[:4, 4:], agent.Bd)
+    assert agent.Af[4, 4] == 1.0 and agent.Bf[4, 0] == 0.0 and agent.Kf[0, 4] == 0.0
+
+    def hold(a: ObserverLQRAgent) -> tuple[np.ndarray, float, float]:
+        s, state = np.zeros(4), None
+        for _ in range(600):
+            action, state = a.predict(np.array([[s[0], s[2], 0.0, 0.0]]), state=state)
+            err = a.last_estimate[0] - s
+            s = a.Ad @ s + a.Bd[:, 0] * (float(action[0, 0]) * a.max_force + 50.0)
+        return err, float(a.last_disturbance[0]), float(s[0])
+
+    err, d_hat, x = hold(agent)
+    assert np.abs(err).max() < 1e-6 and d_hat == pytest.approx(50.0, abs=1e-3)
+    assert x == pytest.approx(50.0 / agent.K[0, 0], rel=5e-3)  # the LQR's own offset d / K_1: d is not compensated
+    err4, _, _ = hold(ObserverLQRAgent(process_noise_std=100.0, slope_noise_std=0.0))
+    assert abs(err4[1]) > 0.09 and abs(err4[3]) > 0.05
+    compensated = ObserverLQRAgent(compensate=True)
+    assert compensated.Kf[0, 4] == 1.0
+    np.testing.assert_allclose(_sorted(closed_loop(compensated).poles()), _sorted(compensated.poles), atol=1e-8)
+    _, d_hat, x = hold(compensated)
+    assert d_hat == pytest.approx(50.0, abs=1e-3) and abs(x) < 1e-4
 
 
 def test_push_channel_is_the_envs_physics() -> None:
@@ -147,7 +180,8 @@ def test_statespace_matches_predict_in_the_linear_regime(agent: Any) -> None:
     state = None
     starts = np.array([True])
     if ctrl.nstates and agent.env_id == "SegwayMeasured-v0":
-        z = np.array([obs[0, 0], 0.0, obs[0, 1], 0.0])  # the observer's fresh-episode estimate
+        z = np.zeros(ctrl.nstates)  # the observer's fresh-episode estimate [y_x, 0, y_θ, 0(, d = 0)]
+        z[0], z[2] = obs[0, 0], obs[0, 1]
     for o in obs:
         expected = (ctrl.C @ z + ctrl.D @ o).item() if ctrl.nstates else (ctrl.D @ o).item()
         action, state = agent.predict(o[None, :], state=state, episode_start=starts)
@@ -196,6 +230,12 @@ def test_observer_refuses_bad_noise() -> None:
         ObserverLQRAgent(push_noise_std=-1.0)
     with pytest.raises(ValueError, match="force_limit must be finite and > 0"):
         ObserverLQRAgent(force_limit=0.0)
+    with pytest.raises(ValueError, match="slope_noise_std must be finite and >= 0"):
+        ObserverLQRAgent(slope_noise_std=-1.0)
+    with pytest.raises(ValueError, match="compensate=True needs a disturbance state"):
+        ObserverLQRAgent(slope_noise_std=0.0, compensate=True)
+    with pytest.raises(TypeError, match="compensate must be a bool"):
+        ObserverLQRAgent(compensate=1)  # type: ignore[arg-type]
 
 
 def test_mrac_refuses_bad_options() -> None:

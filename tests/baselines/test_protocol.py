@@ -63,7 +63,7 @@ def test_actions_are_clipped(agent: Any) -> None:
     obs = np.zeros(agent.obs_dim)
     obs[0] = 4.0  # 4 m behind a zero reference: the linear law asks for far more than max_force
     if agent.env_id == "SegwayMeasured-v0":
-        state = (np.array([[4.0, 0.0, 0.0, 0.0]]),)
+        state = (np.array([[4.0, 0.0, 0.0, 0.0, 0.0]]),)  # [x, ẋ, θ, θ̇, d]
         action, _ = agent.predict(obs[None, :], state=state)
     else:
         action, _ = agent.predict(obs[None, :])

@@ -18,7 +18,7 @@ from tests.baselines.conftest import step_episode
 MASSES = (40.0, 70.0, 100.0, 130.0, 160.0)
 
 # 1 m step from rest at the nominal 100 kg rider: (settling time 2 % bound s, steady-state error bound m).
-# Measured: LQR 2.87 s / <0.1 mm, Kalman-LQR 2.83 s / ~9 mm (sensor noise makes the cart wander),
+# Measured: LQR 2.87 s / <0.1 mm, Kalman-LQR 2.89 s / ~6 mm (sensor noise makes the cart wander),
 # MRAC 2.86 s / <0.1 mm, PID 4.45 s / 13 mm (its slow angle-integrator mode is still decaying at 10 s).
 NOMINAL_STEP = {
     "LQRAgent": (3.2, 1e-3),
@@ -142,7 +142,7 @@ def test_kalman_estimate_converges_from_a_wrong_initial_estimate() -> None:
     env = gym.make("SegwayMeasured-v0", rider_mass_range=None)
     obs, info = env.reset(seed=4, options={"reference": "step", "initial_state": [0.0, 0.0, 0.03, 0.0]})
     wrong = info["state"] + np.array([0.3, -0.5, -0.05, 0.4])
-    state: Any = (wrong[None, :],)
+    state: Any = (np.r_[wrong, 0.0][None, :],)  # [x, ẋ, θ, θ̇, d]: the terrain-force estimate starts at 0 N
     errors = []
     for _ in range(300):
         action, state = agent.predict(obs[None, :], state=state)
