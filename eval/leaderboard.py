@@ -41,7 +41,17 @@ __all__ = [
 ]
 
 #: The classical agents (the reference agent MRAC among them) and the sanity probes.
-DEFAULT_AGENTS: tuple[str, ...] = ("lqr", "lqr-ff", "mpc", "kalman-lqr", "mrac", "pid", "balance-only", "zero-force")
+DEFAULT_AGENTS: tuple[str, ...] = (
+    "lqr",
+    "lqr-ff",
+    "mpc",
+    "kalman-lqr",
+    "kalman-lqr-white",
+    "mrac",
+    "pid",
+    "balance-only",
+    "zero-force",
+)
 
 
 def run_leaderboard(

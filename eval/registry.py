@@ -66,7 +66,7 @@ ENTRY_POINT_GROUP = "segway_gym.agents"
 AgentFactory = Callable[[], Any]
 
 
-def _baseline(class_name: str, module_name: str = "baselines") -> AgentFactory:
+def _baseline(class_name: str, module_name: str = "baselines", **kwargs: Any) -> AgentFactory:
     def factory() -> Any:
         try:
             module = importlib.import_module(module_name)
@@ -75,10 +75,11 @@ def _baseline(class_name: str, module_name: str = "baselines") -> AgentFactory:
                 f"the classical agents live in the 'baselines' package, which failed to import ({exc}); "
                 'reinstall with pip install -e ".[dev]"'
             ) from exc
-        return getattr(module, class_name)()
+        return getattr(module, class_name)(**kwargs)
 
+    args = ", ".join(f"{k}={v!r}" for k, v in kwargs.items())
     factory.__name__ = f"make_{class_name}"
-    factory.__doc__ = f"``{module_name}.{class_name}()`` with its default (nominal) design."
+    factory.__doc__ = f"``{module_name}.{class_name}({args})``" + ("" if kwargs else " with its default (nominal) design.")
     return factory
 
 
@@ -87,6 +88,9 @@ _REGISTRY: dict[str, AgentFactory] = {
     "lqr-ff": _baseline("LQRFeedForwardAgent"),
     "mpc": _baseline("MPCAgent"),
     "kalman-lqr": _baseline("ObserverLQRAgent"),
+    # The filter without the terrain-force state (white cart-force and push noise only): cheaper on the
+    # default scenarios, falls more often on rough-terrain; on the board so the trade-off is visible.
+    "kalman-lqr-white": _baseline("ObserverLQRAgent", process_noise_std=100.0, slope_noise_std=0.0),
     "mrac": _baseline("MRACAgent"),
     "pid": _baseline("PIDAgent"),
     "balance-only": _baseline("BalanceOnlyAgent", "baselines.sanity"),

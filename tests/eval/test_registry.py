@@ -88,3 +88,10 @@ def test_an_sb3_model_file_is_an_agent(tmp_path: Path) -> None:
     agent = resolve_agent(str(run_dir))
     assert agent.env_id == "Segway-v0" and agent.name == "run"
     assert resolve_agent(str(run_dir)).predict(np.zeros((2, 6), np.float32))[0].shape == (2, 1)
+
+
+def test_the_white_noise_kalman_variant_is_the_filter_without_the_terrain_state() -> None:
+    white, full = make_agent("kalman-lqr-white"), make_agent("kalman-lqr")
+    assert (white.process_noise_std, white.slope_noise_std) == (100.0, 0.0)
+    assert full.slope_noise_std > 0.0 and agent_env_id(white) == "SegwayMeasured-v0"
+    assert np.array_equal(white.K, full.K)  # the same regulator: only the estimate differs
