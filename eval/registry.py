@@ -79,7 +79,9 @@ def _baseline(class_name: str, module_name: str = "baselines", **kwargs: Any) ->
 
     args = ", ".join(f"{k}={v!r}" for k, v in kwargs.items())
     factory.__name__ = f"make_{class_name}"
-    factory.__doc__ = f"``{module_name}.{class_name}({args})``" + ("" if kwargs else " with its default (nominal) design.")
+    factory.__doc__ = f"``{module_name}.{class_name}({args})``" + (
+        "" if kwargs else " with its default (nominal) design."
+    )
     return factory
 
 
