@@ -1,0 +1,40 @@
+"""The multi-seed zoo recipe: the shipped seed is the median by validation, and it tracks the 1 m step."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from agents.linear_policy import position_entries
+from agents.zoo import ZOO_DIR, load_zoo_agent
+from train.step_check import step_table
+
+
+def test_ars_linear_ships_its_median_seed_by_validation_and_carries_the_others() -> None:
+    agent = load_zoo_agent("ars-linear")
+    runs = {agent.seed_label: json.loads((ZOO_DIR / "ars-linear" / "run.json").read_text())}
+    runs |= {label: json.loads((ZOO_DIR / "ars-linear" / "seeds" / label.replace(" ", "") / "run.json").read_text())
+             for label in agent.seed_variants}  # fmt: skip
+    assert len(runs) >= 3 and len({r["seed"] for r in runs.values()}) == len(runs)
+    ranked = sorted(runs, key=lambda k: runs[k]["validation_objective"])
+    assert agent.seed_label == ranked[(len(ranked) - 1) // 2]
+    assert all(r["objective"] == "log-J" and r["config"]["position_feedback"] is False for r in runs.values())
+
+
+def test_ars_linear_has_no_position_feedback_so_a_held_step_has_no_steady_state_error() -> None:
+    agent = load_zoo_agent("ars-linear")
+    for policy in [agent, *agent.seed_variants.values()]:
+        assert np.all(policy.weights[position_entries("state")] == 0.0)
+
+
+@pytest.mark.parametrize("name", ["ars-linear"])
+def test_the_pure_learned_agent_tracks_the_1m_step_within_1_1_lqr(name: str) -> None:
+    # Issue 13's bar: J <= 1.1 x LQR's at 60, 100 and 140 kg, no fall (4 seeds per mass here, 8 in the note).
+    rows = step_table(["lqr", name], [60.0, 100.0, 140.0], episodes=4)
+    learned = [r for r in rows if r["agent"] == name]
+    assert len(learned) == 3
+    for r in learned:
+        assert r["falls"] == 0, r
+        assert r["ratio_to_first"] <= 1.1, r
