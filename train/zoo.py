@@ -36,13 +36,27 @@ class ZooEntry:
     overrides: dict[str, Any] = field(default_factory=dict)
     #: ``segway-train`` (one seed, then :func:`export`) or ``train.ars`` (three seeds, median shipped).
     trainer: str = "segway-train"
+    #: ``python -m train.ars`` options of a ``train.ars`` entry (agents/zoo/RECIPE.md).
+    ars_args: tuple[str, ...] = ()
 
+
+_ARS_RECIPE = (
+    "--iterations", "80", "--episodes", "32", "--directions", "16", "--top", "8", "--anneal", "0.2",
+    "--validation-episodes", "96", "--no-position-feedback",
+)  # fmt: skip
 
 ZOO = (
     ZooEntry("ppo", "ppo", "Segway-v0"),
     ZooEntry("sac", "sac", "Segway-v0"),
     ZooEntry("sac-history", "sac", "SegwayMeasured-v0"),
-    ZooEntry("ars-linear", "ars-linear", "Segway-v1", trainer="train.ars"),
+    ZooEntry("ars-linear", "ars-linear", "Segway-v1", trainer="train.ars", ars_args=_ARS_RECIPE),
+    ZooEntry(
+        "ars-filter",
+        "ars-linear",
+        "SegwayMeasured-v1",
+        trainer="train.ars",
+        ars_args=("--measured", "--filters", "0.02", "0.05", *_ARS_RECIPE),
+    ),
 )
 _FILES = ("run.json", "config.yaml", "training_curve.png", "evaluations.json")
 
@@ -128,9 +142,7 @@ def main(argv: list[str] | None = None) -> int:
             from train.ars import main as ars_main
 
             ship = ["--ship-only"] if args.export_only else []
-            ars_main(
-                ["--seeds", "0", "1", "2", "--iterations", "60", "--out", str(run_dir), "--name", entry.name, *ship]
-            )
+            ars_main(["--seeds", "0", "1", "2", *entry.ars_args, "--out", str(run_dir), "--name", entry.name, *ship])
             continue
         if not args.export_only:
             cfg = load_config(entry.algo, entry.env_id).with_overrides(**entry.overrides)
