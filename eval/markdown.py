@@ -64,7 +64,8 @@ def _seed_cell(row: dict[str, Any]) -> str:
     if spread is None:
         return "—"
     lo, hi = spread["iqm_ci"]
-    return f"{spread['iqm']:.3f} [{lo:.2f}, {hi:.2f}] ({spread['n_seeds']} seeds)"
+    low, high = spread["range"]
+    return f"{spread['n_seeds']} seeds: {low:.3f}–{high:.3f}; IQM {spread['iqm']:.3f} [{lo:.2f}, {hi:.2f}]"
 
 
 def _seeds_section(rows: list[dict[str, Any]]) -> list[str]:
@@ -76,12 +77,13 @@ def _seeds_section(rows: list[dict[str, Any]]) -> list[str]:
         "## Spread over training seeds",
         "",
         "A multi-seed zoo recipe ships one seed (the median by its validation score, never by this board) and the "
-        "board runs the others on the same episodes. IQM: interquartile mean of the (seed, scenario) scores, "
-        "95 % stratified bootstrap over seeds (Agarwal et al. 2021); each seed's overall score with the board's "
-        "interval.",
+        "board runs the others on the same episodes. Range: the seeds' overall scores (geometric means, as every "
+        "row's). IQM: interquartile mean of the (seed, scenario) scores with a 95 % stratified bootstrap over seeds "
+        "(Agarwal et al. 2021); it drops the top and bottom quarter of those scores, so it reads the typical "
+        "scenario and sits below the geometric mean where a few scenarios score far above 1.",
         "",
-        "| recipe | shipped | IQM over seeds [95 % CI] | range of overall scores | every seed's overall score |",
-        "|---|---|---|---|---|",
+        "| recipe | shipped | seeds: range of overall scores; IQM [95 % CI] | every seed's overall score [95 % CI] |",
+        "|---|---|---|---|",
     ]
     for r in multi:
         sp = r["seeds"]
@@ -89,9 +91,7 @@ def _seeds_section(rows: list[dict[str, Any]]) -> list[str]:
             f"{label}{' (shipped)' if label == sp['shipped'] else ''} {_score_cell(v)}"
             for label, v in sp["seeds"].items()
         )
-        out.append(
-            f"| {r['agent']} | {sp['shipped']} | {_seed_cell(r)} | {sp['range'][0]:.3f}–{sp['range'][1]:.3f} | {each} |"
-        )
+        out.append(f"| {r['agent']} | {sp['shipped']} | {_seed_cell(r)} | {each} |")
     return out
 
 
@@ -249,7 +249,7 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
         "",
         "## Overall",
         "",
-        "| rank | agent | env | score [95 % CI] | over training seeds: IQM [95 % CI] | scenarios scored |",
+        "| rank | agent | env | score [95 % CI] | over training seeds: range; IQM [95 % CI] | scenarios scored |",
         "|---:|---|---|---|---|---:|",
     ]
     for i, r in enumerate(rows, 1):

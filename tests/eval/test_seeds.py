@@ -64,4 +64,4 @@ def test_the_board_scores_every_seed_on_the_same_episodes() -> None:
 
     jsonschema.validate(board.document, LEADERBOARD_SCHEMA)
     text = board_markdown(board, [])
-    assert "## Spread over training seeds" in text and "(2 seeds)" in text
+    assert "## Spread over training seeds" in text and "2 seeds: " in text
