@@ -55,7 +55,11 @@ def test_env_outputs_are_always_finite(
 def test_rhs_finite_and_rk4_consistent(params: SegwayParams, state: list[float], force: float) -> None:
     d = segway_rhs(0.0, state, force, params)
     assert np.all(np.isfinite(d))
-    # one tiny RK4 step moves the state along the derivative (error O(h · |f'|), plus rounding)
+    # one tiny RK4 step moves the state along the derivative: (step - s)/h - f = (h/2) J f + O(h²), plus rounding.
+    # J f is estimated by a difference of f along f itself, so the bound follows the trajectory's curvature
+    # (large where the derivative is small but changes fast, e.g. a fast spin through the upright).
     h = 1e-7
     step = rk4_step(state, force, h, params)
-    np.testing.assert_allclose((step - np.asarray(state)) / h, d, rtol=1e-3, atol=1e-3 * (1.0 + np.abs(d).max()))
+    curvature = segway_rhs(0.0, np.asarray(state) + h * d, force, params) - d  # ≈ h J f
+    tol = 1e-3 * (1.0 + np.abs(d).max()) + np.abs(curvature).max()
+    np.testing.assert_allclose((step - np.asarray(state)) / h, d, rtol=1e-3, atol=tol)
