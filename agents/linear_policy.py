@@ -49,7 +49,7 @@ def position_entries(
     A weight there makes the steady state ``x ≠ r`` (the policy can trade tracking for staying near
     the track's centre); :mod:`train.ars` can hold those weights at zero.
     """
-    d = 6 if observe == "state" else 4
+    d = feature_dim(observe)
     mask = np.zeros(feature_dim(observe, history, filters), dtype=bool)
     mask[[i * d + d - 1 for i in range(max(history, 1))]] = True
     return mask
@@ -102,12 +102,12 @@ class LinearPolicyAgent:
         """The policy's input for a batch ``(n, d)`` of ``-v0`` observations, and the memory to keep."""
         from segway_env.history import history_advance, history_features
 
-        f = v1_features(obs, self.observe).astype(np.float64)
+        f = v1_features(obs, self.observe)
         if self.filters:
-            return self._filtered(f, state, episode_start)
+            return self._filtered(f.astype(np.float64), state, episode_start)
         if not self.history:
-            return f, None
-        hist = history_advance(f.astype(np.float32), self.history, state, episode_start)
+            return f.astype(np.float64), None
+        hist = history_advance(f, self.history, state, episode_start)
         return history_features(hist).astype(np.float64), hist
 
     def _filtered(self, f: NDArray[np.float64], state: Any, episode_start: NDArray[Any] | None) -> tuple[NDArray[np.float64], Any]:  # fmt: skip
