@@ -24,8 +24,8 @@ So every moving reference below is one that pays to follow:
   forward half a metre or a metre), each amplitude a condition;
 - 1 m steps, held 10 s.
 
-Scenarios (version 2 each; version 1 pooled conditions and used the references above)
--------------------------------------------------------------------------------------
+Scenarios (version 2 each, ``push`` version 3; version 1 pooled conditions and used the references above)
+-------------------------------------------------------------------------------------------------------
 
 ==============  ==========================================================================
 ``step``        1 m cart-position step at the nominal 100 kg rider (paper Figs. 7–8), 32 seeds.
@@ -37,7 +37,7 @@ Scenarios (version 2 each; version 1 pooled conditions and used the references a
                 of 20 kg (paper Figs. 17–20), 3 seeds per (reference, mass); masses outside the
                 env's training range 60–140 kg are marked.
 ``push``        hold ``r = 0`` under random pushes on the rider (Poisson, 0.5 /s, 200–400 N,
-                0.15 s each), 32 seeds.
+                0.15 s each), 256 seeds (version 3; version 2 had 32, see below).
 ``noise``       1 m step with sensor noise: ``SegwayMeasured-v0`` gets σ = (10 mm, 4 mrad) on
                 ``(x, θ)``, twice its default; ``Segway-v0`` gets the same on ``(x, θ)`` and
                 (0.02 m/s, 0.02 rad/s) on the rates (encoder / rate-gyro grade), 32 seeds.
@@ -56,6 +56,14 @@ Scenarios (version 2 each; version 1 pooled conditions and used the references a
 ``rigid-body`` and ``rough-terrain`` are not in :data:`DEFAULT_SCENARIOS`: pymunk steps one env
 per episode (about 0.4 ms a period), so their 32 seeds cost about 13 s per agent each, more than
 the whole default board's budget allows for eleven agents; name them (or ``all``) to run them.
+
+Why ``push`` has 256 seeds: an episode's cost is set by how many pushes it draws (Poisson, 5 on
+average), so the per-episode costs spread widely and, for an agent that also pays a sensor-noise
+floor, the MRAC-relative ratio of 32 pooled episodes was the board's least precise number: 95 %
+intervals of ±28–30 % for ``kalman-lqr`` and ``kalman-lqr-white`` (±3 % or less on every other
+scenario of theirs). Measured on 512 seeds: the 32 of version 2 were the lowest-scoring of 16
+disjoint blocks of 32 for ``kalman-lqr`` (block scores 0.574–0.825, median 0.705). 256 seeds
+bring those intervals to about ±10 %; ``push`` is among the board's cheapest scenarios to run.
 
 Seeds are ``SEED_BASE[name] + i`` for the ``i``-th episode of *every* condition: common random
 numbers, so the conditions of a scenario (rider masses, frequencies, tilts) start from the same
@@ -205,9 +213,9 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
         ),
         Scenario(
             "push",
-            2,
+            3,
             "hold r = 0 under random pushes on the rider (0.5/s, 200-400 N, 0.15 s)",
-            _repeat("push", k(32), [("m=100 kg", {**nominal, "reference": hold})]),
+            _repeat("push", k(256), [("m=100 kg", {**nominal, "reference": hold})]),
             env_kwargs={"pushes": RandomPushes(rate=0.5, force_range=(200.0, 400.0), duration=0.15)},
         ),
         Scenario(
