@@ -117,14 +117,14 @@ class ObserverLQRAgent(ClassicalAgent):
     Measured
     --------
     On the board (32 seeds per condition, ``eval.leaderboard``): ``rough-terrain`` 1 of 32
-    riders fall (the LQR: 1; on 96 seeds 2 against the LQR's 3), ``push`` scores 0.574
-    [0.43, 0.76] against the final MRAC of issue 12 (0.77 against its predecessor, whose own
-    push cost was higher; the issue's 0.6 is not reached, and no noise setting measured reaches
-    it without more rough-terrain falls, see the README). The price of the faster ``ẋ``
-    estimate is sensor noise in the force: on the 10 default scenarios of the board in
-    ``leaderboard/`` its ``J`` is 10–54 % above ``kalman-lqr-white``'s (the previous model;
-    overall score 0.663 against 0.839, 27 %; most on the low-cost ``sine``, ``mass-step`` and
-    ``noise``, least on ``tilt``). 1 m step on
+    riders fall (the LQR: 1; on 96 seeds 2 against the LQR's 3), ``push`` (version 3, 256
+    seeds) scores 0.692 [0.63, 0.76] against the final MRAC of issue 12 (0.574 [0.43, 0.76] on
+    version 2's 32 seeds, the lowest of 16 blocks of 32; 0.690 [0.65, 0.74] on 512). The price
+    of the faster ``ẋ`` estimate is sensor noise in the force: on the 10 default scenarios of
+    the board in ``leaderboard/`` its ``J`` is 10–54 % above ``kalman-lqr-white``'s (the
+    previous model; overall score 0.676 against 0.855, 27 %; most on the low-cost ``sine``,
+    ``mass-step`` and ``noise``, least on ``tilt``), three quarters of it from the 2 mrad tilt
+    noise (README). 1 m step on
     ``SegwayMeasured-v0`` with its default noise (``tests/baselines/test_tracking.py``): 2 %
     settling time 2.89 s at the nominal rider (the full-state LQR: 2.87 s), steady-state error
     about 6 mm (the sensor noise makes the cart wander by a few mm); 5.77 / 5.71 / 3.80 / 4.16 s
