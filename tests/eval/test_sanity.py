@@ -39,6 +39,26 @@ class ReferenceBlind:
         return self.inner.predict(obs, state, episode_start, deterministic)
 
 
+class BangBang:
+    """Always the full force, in the direction the LQR's force points: saturates every period.
+
+    Not registered: the probe for an agent that buys its score with the actuator (it does track, by
+    chattering along the LQR's switching line).
+    """
+
+    env_id = "Segway-v0"
+    name = "bang-bang"
+
+    def __init__(self) -> None:
+        self.inner = LQRAgent()
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = False
+    ) -> Any:
+        action, state = self.inner.predict(observation, state, episode_start, deterministic)
+        return np.sign(action).astype(np.float32), state
+
+
 def _scores(agents: list[Any], scenarios: list[Any]) -> list[dict[str, float]]:
     runs = run_batch([make_agent("mrac"), *agents], scenarios)
     costs = [{k: (v.condition_costs if isinstance(v, ScenarioRun) else None) for k, v in r.items()} for r in runs]
@@ -75,6 +95,16 @@ def test_balance_only_scores_at_most_half_on_the_rigid_body_world_too() -> None:
     world = scenario_with_episodes(get_scenario("rigid-body"), 4)
     (per,) = _scores([make_agent("balance-only")], [world])
     assert per[world.name] <= BAR, f"balance-only scores {per[world.name]:.3f} on {world.name}"
+
+
+@pytest.mark.slow
+def test_saturating_every_period_scores_low_everywhere() -> None:
+    """Measured on these 2 seeds: 0.008–0.061 on nine default scenarios, 0.21 on saturation (175 N caps what it pays)."""
+    scenarios = [scenario_with_episodes(SCENARIOS[n], 2) for n in DEFAULT_SCENARIOS]
+    (per,) = _scores([BangBang()], scenarios)
+    assert per["saturation"] <= 0.3
+    for name, score in per.items():
+        assert name == "saturation" or score <= 0.1, f"bang-bang scores {score:.3f} on {name}"
 
 
 def test_zero_force_ranks_last() -> None:
