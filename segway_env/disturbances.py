@@ -61,7 +61,13 @@ class RandomPushes:
 
 
 class PushSchedule:
-    """The pushes of one episode, queried once per control period (random ones drawn lazily)."""
+    """The pushes of one episode, queried once per control period (random ones drawn lazily).
+
+    After :meth:`force` at ``t``, :attr:`valid_until` is the first time (s) after ``t`` at which a
+    push starts or ends: the force is the same at every time in ``[t, valid_until)``, and no random
+    push is drawn before it, so a caller may skip the queries in between (the vector env does)
+    without changing which draws are made, or when.
+    """
 
     def __init__(self, spec: Sequence[Push] | RandomPushes | None, rng: np.random.Generator) -> None:
         self._rng = rng
@@ -71,6 +77,8 @@ class PushSchedule:
             self._pushes = [spec.draw(rng, 0.0)]
         else:
             self._pushes = sorted(spec or (), key=lambda p: p.time)
+        #: Time (s) until which the force of the last :meth:`force` call holds (``-inf`` before the first).
+        self.valid_until = -math.inf
 
     def force(self, t: float) -> float:
         """Total push force (N) acting at time ``t`` (s); ``t`` must not decrease between calls."""
@@ -78,6 +86,11 @@ class PushSchedule:
             while t >= self._pushes[-1].time:
                 self._pushes.append(self._random.draw(self._rng, self._pushes[-1].time))
             self._pushes = [p for p in self._pushes if p.time + p.duration > t]
+        # The last random push starts after t, so a new draw can only be due at or after valid_until.
+        self.valid_until = min(
+            (p.time if p.time > t else p.time + p.duration for p in self._pushes if p.time + p.duration > t),
+            default=math.inf,
+        )
         return float(sum(p.force for p in self._pushes if p.time <= t < p.time + p.duration))
 
 

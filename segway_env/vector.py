@@ -173,6 +173,9 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         self._masses = np.full(n, p.m)
         self._mass_stepped = np.zeros(n, dtype=np.bool_)
         self._schedules: list[PushSchedule | None] = [None] * n
+        # Each row's current push force (N) and the time until which it holds (PushSchedule.valid_until).
+        self._push_force = np.zeros(n)
+        self._push_until = np.full(n, -np.inf)
         self._ref_index = np.full(n, -1, dtype=np.int64)
         self._mixtures = np.zeros((n, 4, 1))
         self._counts = np.ones(n, dtype=np.int64)
@@ -451,6 +454,8 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         if isinstance(self.pushes, RandomPushes):
             for j, i in enumerate(rows.tolist()):
                 self._schedules[i] = start.schedules[j]
+            self._push_force[rows] = 0.0
+            self._push_until[rows] = -np.inf
         tables = self._tables
         kernel.reference_rows(
             rows, self._k, tables.times, self._ref_index, tables.r, tables.rd, self._mixtures, self._counts,
@@ -493,12 +498,13 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         if self._push_table is not None:
             return np.where(active, self._push_table[self._k], 0.0)
         t0 = self._tables.times[self._k]
-        out = np.zeros(self.num_envs)
-        for i in np.flatnonzero(active).tolist():
+        # Only rows at a push's start or end ask their schedule: between those times the force holds.
+        for i in np.flatnonzero(active & (t0 >= self._push_until)).tolist():
             schedule = self._schedules[i]
             if schedule is not None:
-                out[i] = schedule.force(float(t0[i]))
-        return out
+                self._push_force[i] = schedule.force(float(t0[i]))
+                self._push_until[i] = schedule.valid_until
+        return np.where(active, self._push_force, 0.0)
 
     def _fixed_pushes(self) -> FloatArray | None:
         if self.pushes is None or isinstance(self.pushes, RandomPushes):

@@ -145,6 +145,23 @@ def test_deterministic_push_acts_at_the_rider() -> None:
     assert tilts[1] == 0.0 and tilts[4] > 0.0  # a forward push at the rider tilts it forward
 
 
+def test_push_schedule_says_until_when_its_force_holds() -> None:
+    """Querying only at valid_until gives every period's force, with the same random draws."""
+    from segway_env.disturbances import PushSchedule
+
+    spec, times = RandomPushes(rate=5.0, force_range=(10.0, 20.0), duration=0.15), 0.01 * np.arange(2000)
+    every = PushSchedule(spec, np.random.default_rng(3))
+    forces = [every.force(float(t)) for t in times]
+    sparse, held, until, queries = PushSchedule(spec, np.random.default_rng(3)), 0.0, -np.inf, 0
+    for t, f in zip(times, forces, strict=True):
+        if t >= until:
+            held, until, queries = sparse.force(float(t)), sparse.valid_until, queries + 1
+            assert until > t
+        assert held == f
+    assert 100 < queries < 250  # about 100 pushes in 20 s: a start and an end each, fewer where they overlap
+    assert PushSchedule([Push(0.5, 30.0, 0.2)], np.random.default_rng(0)).force(0.6) == 30.0
+
+
 def test_random_pushes_are_seeded() -> None:
     def pushes(seed: int) -> list[float]:
         env = gym.make("Segway-v0", pushes=RandomPushes(rate=5.0, force_range=(10.0, 20.0)))
