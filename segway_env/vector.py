@@ -481,8 +481,8 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         if shared.any():
             z[shared] = self._generator().normal(0.0, 1.0, size=(int(shared.sum()), d))
         if owned is not None:
-            for i in np.flatnonzero(active & owned).tolist():
-                z[i] = cast(np.random.Generator, self._own[i]).normal(0.0, 1.0, size=d)
+            for i in np.flatnonzero(active & owned).tolist():  # standard_normal: normal(0, 1)'s numbers, faster
+                cast(np.random.Generator, self._own[i]).standard_normal(out=z[i])
         return z
 
     def _reset_cost(self, rows: NDArray[np.int64], out: FloatArray) -> None:
