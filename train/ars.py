@@ -224,11 +224,59 @@ def _episode_costs(
     return np.asarray(run.costs, dtype=np.float64).reshape(len(weights), n), pop, steps[0]
 
 
-def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[str, Any]:
-    """One ARS run into ``out`` (``linear_policy.json``, ``run.json``, ``curve.json``); returns ``run.json``."""
+#: The search's state after its last finished iteration, in each run folder until ``run.json`` is written.
+CHECKPOINT_FILE = "checkpoint.json"
+
+
+def _checkpoint(cfg: ARSConfig, seed: int, state: dict[str, Any]) -> dict[str, Any]:
+    arrays = {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in state.items()}
+    return {"config": _config_json(cfg), "seed": seed, **arrays}
+
+
+def _config_json(cfg: ARSConfig) -> dict[str, Any]:
+    config: dict[str, Any] = json.loads(json.dumps(cfg.__dict__))  # tuples as lists, as read back
+    return config
+
+
+def _saved_state(out: Path, cfg: ARSConfig, seed: int, resume: bool) -> dict[str, Any] | None:
+    """The state of the interrupted run in ``out`` to resume (``None``: start afresh), after the checks.
+
+    Refused: a checkpoint without ``resume`` (it would be overwritten), ``resume`` without one, and a
+    checkpoint written by another seed or with other settings.
+    """
+    path = out / CHECKPOINT_FILE
+    if not resume:
+        if path.is_file():
+            raise FileExistsError(
+                f"{out} holds an interrupted run ({CHECKPOINT_FILE}); pass --resume to continue it or choose another --out"
+            )
+        return None
+    if not path.is_file():
+        raise FileNotFoundError(f"--resume: no {CHECKPOINT_FILE} in {out}; start the run without --resume")
+    saved: dict[str, Any] = json.loads(path.read_text())
+    if saved["seed"] != seed or saved["config"] != _config_json(cfg):
+        diff = sorted(k for k in saved["config"] if saved["config"][k] != _config_json(cfg).get(k))
+        raise ValueError(
+            f"--resume: {path} was written by seed {saved['seed']} with other settings ({', '.join(diff) or 'seed'} "
+            "differ); resume with the run's own options or start it in another --out"
+        )
+    return saved
+
+
+def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print, resume: bool = False) -> dict[str, Any]:
+    """One ARS run into ``out`` (``linear_policy.json``, ``run.json``, ``curve.json``); returns ``run.json``.
+
+    After every iteration the search's whole state (weights, scale, moments, best checkpoint,
+    generator state, curve) is written atomically to ``checkpoint.json``, and the best policy so far
+    to ``linear_policy.json``: an interrupted run keeps both, and ``resume=True`` continues it with
+    the numbers an uninterrupted run would have drawn. ``checkpoint.json`` is removed once
+    ``run.json`` is written.
+    """
     from segway_env.randomisation import VALIDATION_SEED
 
+    saved = _saved_state(out, cfg, seed, resume)
     out.mkdir(parents=True, exist_ok=True)
+    path = out / CHECKPOINT_FILE
     rng = np.random.default_rng([seed, 2018])
     validation = draw_scenario(
         np.random.default_rng(VALIDATION_SEED),
@@ -247,10 +295,19 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
     scale = np.ones(dim)
     moments = (0, np.zeros(dim), np.zeros(dim))
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    env_steps = 0
+    env_steps, first = 0, 1
     curve: list[dict[str, Any]] = []
     best: tuple[float, FloatArray, FloatArray, int, float] = (math.inf, theta.copy(), scale.copy(), 0, math.inf)
-    for it in range(1, cfg.iterations + 1):
+    if saved is not None:
+        theta, scale = np.array(saved["theta"]), np.array(saved["scale"])
+        moments = (saved["moments"][0], np.array(saved["moments"][1]), np.array(saved["moments"][2]))
+        b = saved["best"]
+        best = (b[0], np.array(b[1]), np.array(b[2]), b[3], b[4])
+        env_steps, curve, first = saved["env_steps"], saved["curve"], saved["iteration"] + 1
+        rng.bit_generator.state = saved["rng"]
+        wall0, cpu0 = wall0 - saved["wall_seconds"], cpu0 - saved["cpu_seconds"]
+        log(f"seed {seed}: resumed after iteration {saved['iteration']} of {cfg.iterations}")
+    for it in range(first, cfg.iterations + 1):
         deltas = rng.standard_normal((cfg.n_delta, dim)) * searched
         noise, step = cfg.delta_std * cfg.factor(it), cfg.learning_rate * cfg.factor(it)
         candidates = np.concatenate([theta + noise * deltas, theta - noise * deltas])
@@ -285,6 +342,8 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
             row["validation_objective"] = float(episode_objective(val, cfg.objective)[0])
             if row["validation_objective"] < best[0]:
                 best = (row["validation_objective"], theta.copy(), scale.copy(), it, row["validation_J"])
+                agent = LinearPolicyAgent(best[1], best[2], cfg.observe, out.name, cfg.history, cfg.filters)
+                write_json_atomic(out / POLICY_FILE, agent.to_dict())
         curve.append(row)
         log(
             f"seed {seed} it {it}: train {cfg.objective} {row['train_objective']:.3f}"
@@ -295,6 +354,19 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
             )
         )
         write_json_atomic(out / "curve.json", curve)
+        state = {
+            "iteration": it,
+            "theta": theta,
+            "scale": scale,
+            "moments": [moments[0], moments[1].tolist(), moments[2].tolist()],
+            "best": [best[0], best[1].tolist(), best[2].tolist(), best[3], best[4]],
+            "env_steps": env_steps,
+            "curve": curve,
+            "rng": rng.bit_generator.state,
+            "wall_seconds": time.perf_counter() - wall0,
+            "cpu_seconds": time.process_time() - cpu0,
+        }
+        write_json_atomic(path, _checkpoint(cfg, seed, state))
     agent = LinearPolicyAgent(best[1], best[2], cfg.observe, out.name, cfg.history, cfg.filters)
     write_json_atomic(out / POLICY_FILE, agent.to_dict())
     run = {
@@ -313,6 +385,7 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print) -> dict[st
         "commit": git_commit(),
     }
     write_json_atomic(out / "run.json", run)
+    path.unlink(missing_ok=True)
     return run
 
 
@@ -371,6 +444,10 @@ def ship_ars(name: str, runs: list[Path], zoo_dir: Path, board_episodes: int | N
     return document
 
 
+def _log(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m train.ars", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -406,6 +483,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, required=True, help="one sub-folder seed<k> per seed")
     p.add_argument("--name", help="ship the median seed to agents/zoo/<name> (default: do not ship)")
     p.add_argument("--ship-only", action="store_true", help="ship finished runs without training")
+    p.add_argument(
+        "--resume", action="store_true", help="continue interrupted runs from their checkpoint.json (same options)"
+    )
     args = p.parse_args(argv)
     try:
         cfg = ARSConfig(
@@ -428,11 +508,24 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     runs = [args.out / f"seed{s}" for s in args.seeds]
     if not args.ship_only:
+        todo = [(s, d) for s, d in zip(args.seeds, runs, strict=True) if not (d / "run.json").is_file()]
         for s, run_dir in zip(args.seeds, runs, strict=True):
-            if (run_dir / "run.json").is_file():
+            if (s, run_dir) not in todo:
                 print(f"seed {s}: finished before, skipped", file=sys.stderr)
-                continue
-            train_ars(cfg, s, run_dir, log=lambda line: print(line, file=sys.stderr, flush=True))
+        try:  # train_ars's own checks, for every seed before any trains
+            for s, run_dir in todo:
+                _saved_state(run_dir, cfg, s, args.resume and (run_dir / CHECKPOINT_FILE).is_file())
+        except (FileExistsError, ValueError) as exc:
+            print(f"train.ars: error: {exc}", file=sys.stderr)
+            return 2
+        for s, run_dir in todo:
+            checkpoint = run_dir / CHECKPOINT_FILE
+            try:
+                train_ars(cfg, s, run_dir, log=_log, resume=checkpoint.is_file())
+            except KeyboardInterrupt:
+                kept = f"{checkpoint} kept, continue with --resume" if checkpoint.is_file() else "no iteration finished"
+                print(f"\nseed {s}: interrupted; {kept}", file=sys.stderr)
+                return 130
     if args.name:
         from agents.zoo import ZOO_DIR
 

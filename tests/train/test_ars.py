@@ -11,7 +11,16 @@ import pytest
 from agents.linear_policy import LinearPolicyAgent, position_entries
 from eval.scenarios import SEED_BASE
 from segway_env.randomisation import CHILD_SEED_OFFSET, VALIDATION_SEED
-from train.ars import BOARD_FAMILY_SHARES, ARSConfig, draw_scenario, episode_objective, ship_ars, train_ars
+from train.ars import (
+    BOARD_FAMILY_SHARES,
+    CHECKPOINT_FILE,
+    ARSConfig,
+    draw_scenario,
+    episode_objective,
+    main,
+    ship_ars,
+    train_ars,
+)
 
 TINY = ARSConfig(iterations=2, n_delta=2, n_top=1, episodes=2, validation_episodes=3, validate_every=1)
 
@@ -112,3 +121,58 @@ def test_the_board_mix_draws_nominal_dynamics_as_often_as_the_board_scores_them(
         ARSConfig(mix="scenario")
     with pytest.raises(ValueError, match="sine_omega"):
         ARSConfig(sine_omega=(0.8, 0.2))
+
+
+class _Stop(Exception):
+    pass
+
+
+def _stop_after(iteration: int) -> object:
+    def log(line: str) -> None:
+        if f" it {iteration}:" in line:
+            raise _Stop
+
+    return log
+
+
+def _timeless(curve: list[dict[str, float]]) -> list[dict[str, float]]:
+    return [{k: v for k, v in row.items() if not k.endswith("_minutes")} for row in curve]
+
+
+def test_an_interrupted_run_keeps_its_checkpoint_and_resumes_to_the_same_numbers(tmp_path: Path) -> None:
+    cfg = ARSConfig(iterations=4, n_delta=2, n_top=1, episodes=2, validation_episodes=2, validate_every=2)
+    whole = train_ars(cfg, 1, tmp_path / "whole", log=lambda _line: None)
+    cut = tmp_path / "cut"
+    with pytest.raises(_Stop):
+        train_ars(cfg, 1, cut, log=_stop_after(3))
+    saved = json.loads((cut / CHECKPOINT_FILE).read_text())
+    assert saved["iteration"] == 2 and saved["best"][3] == 2
+    assert LinearPolicyAgent.load(cut).weights.tolist() == saved["best"][1]  # the best policy so far is on disk
+    with pytest.raises(FileExistsError, match="pass --resume"):
+        train_ars(cfg, 1, cut, log=lambda _line: None)
+    with pytest.raises(ValueError, match="iterations"):
+        train_ars(ARSConfig(**{**cfg.__dict__, "iterations": 5}), 1, cut, log=lambda _line: None, resume=True)
+    lines: list[str] = []
+    resumed = train_ars(cfg, 1, cut, log=lines.append, resume=True)
+    assert lines[0] == "seed 1: resumed after iteration 2 of 4" and " it 3:" in lines[1]
+    assert not (cut / CHECKPOINT_FILE).exists()
+    for key in ("timesteps", "selected_iteration", "validation_objective", "validation_J"):
+        assert resumed[key] == whole[key], key
+    assert LinearPolicyAgent.load(cut).weights.tolist() == LinearPolicyAgent.load(tmp_path / "whole").weights.tolist()
+    assert _timeless(json.loads((cut / "curve.json").read_text())) == _timeless(
+        json.loads((tmp_path / "whole" / "curve.json").read_text())
+    )
+    with pytest.raises(FileNotFoundError, match=r"no checkpoint\.json"):
+        train_ars(cfg, 1, tmp_path / "fresh", log=lambda _line: None, resume=True)
+
+
+def test_the_cli_refuses_to_overwrite_an_interrupted_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cfg = ARSConfig(iterations=2, n_delta=1, n_top=1, episodes=1, validation_episodes=2)
+    with pytest.raises(_Stop):
+        train_ars(cfg, 0, tmp_path / "seed0", log=_stop_after(2))
+    args = ["--seeds", "0", "--iterations", "2", "--directions", "1", "--top", "1", "--episodes", "1"]
+    args += ["--validation-episodes", "2", "--out", str(tmp_path)]
+    assert main(args) == 2
+    assert "pass --resume" in capsys.readouterr().err
+    assert main([*args, "--resume"]) == 0
+    assert (tmp_path / "seed0" / "run.json").is_file() and not (tmp_path / "seed0" / CHECKPOINT_FILE).exists()
