@@ -119,7 +119,8 @@ class ObserverLQRAgent(ClassicalAgent):
     On the board (32 seeds per condition, ``eval.leaderboard``): ``rough-terrain`` 1 of 32
     riders fall (the LQR: 1; on 96 seeds 2 against the LQR's 3), ``push`` (version 3, 256
     seeds) scores 0.692 [0.63, 0.76] against the final MRAC of issue 12 (0.574 [0.43, 0.76] on
-    version 2's 32 seeds, the lowest of 16 blocks of 32; 0.690 [0.65, 0.74] on 512). The price
+    version 2's 32 seeds, the lowest of 16 blocks of 32; 0.688 [0.63, 0.75] on the 256 seeds
+    after the board's). The price
     of the faster ``ẋ`` estimate is sensor noise in the force: on the 10 default scenarios of
     the board in ``leaderboard/`` its ``J`` is 10–54 % above ``kalman-lqr-white``'s (the
     previous model; overall score 0.676 against 0.855, 27 %; most on the low-cost ``sine``,
