@@ -210,6 +210,9 @@ class SB3Agent:
         self.obs_normalizer = obs_normalizer
         self.name = name
         self.history = history
+        #: Training seed of this model and the recipe's other seeds (a multi-seed zoo entry; see :mod:`eval.seeds`).
+        self.seed_label: str | None = None
+        self.seed_variants: dict[str, SB3Agent] = {}
         self.recurrent = type(model).__name__ == "RecurrentPPO"
         if self.recurrent and history:
             raise ValueError("a recurrent policy with an observation history is not supported; use one or the other")
@@ -254,10 +257,18 @@ class SB3Agent:
         from segway_env.formulation import BASE_IDS
 
         if run["env_id"] in BASE_IDS:  # trained on -v1: runs on the -v0 env, mapping what it observes
-            return cls(
+            agent = cls(
                 model, BASE_IDS[run["env_id"]], normalizer, name or directory.name, history, formulation=run["env_id"]
             )
-        return cls(model, run["env_id"], normalizer, name or directory.name, history=history)
+        else:
+            agent = cls(model, run["env_id"], normalizer, name or directory.name, history=history)
+        if "seed" in run:
+            agent.seed_label = f"seed {run['seed']}"
+        seeds = directory / "seeds"  # a multi-seed entry (train.ship): the recipe's other seeds
+        for sub in sorted(seeds.iterdir() if seeds.is_dir() else []):
+            variant = cls.load(sub, name=f"{agent.name} ({sub.name})")
+            agent.seed_variants[variant.seed_label or sub.name] = variant
+        return agent
 
     def predict(
         self,

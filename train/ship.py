@@ -6,7 +6,8 @@ For every seed's run directory (``segway-sweep`` trials or ``segway-train`` runs
    best one is that seed's agent (the table is kept in the run's ``v1_selection.json`` and reused
    while the run, the suite size and ``--first`` are unchanged);
 2. the seeds are ranked by their agent's validation return and the **median seed** is shipped to
-   ``agents/zoo/<name>/`` (model, statistics, ``run.json``, ``config.yaml``);
+   ``agents/zoo/<name>/`` (model, statistics, ``run.json``, ``config.yaml``), the other seeds' chosen
+   checkpoints to ``agents/zoo/<name>/seeds/seed<k>/`` (the board scores them beside it);
 3. every seed's agent is scored on the board (:func:`eval.leaderboard.run_leaderboard`, without the
    frequency analysis) for the spread over seeds, written to ``seeds.json`` beside the
    shipped agent's ``evaluation.json`` and ``selection.json``;
@@ -149,6 +150,15 @@ def ship(
         },
     )
     plot_seed_curves(curves, target / "training_curve.png", f"{name}: {run['algo']} on {run['env_id']}")
+    # The other seeds' chosen checkpoints, loaded as the entry's seed_variants and scored by the board beside it.
+    shutil.rmtree(target / "seeds", ignore_errors=True)
+    for label, entry in chosen.items():
+        if label != shipped:
+            sub = target / "seeds" / label.replace(" ", "")
+            sub.mkdir(parents=True)
+            for file in _FILES:
+                shutil.copy2(Path(entry["run_dir"]) / file, sub / file)
+            copy_checkpoint(entry["best"], sub)
 
     agents = []
     for label, entry in chosen.items():

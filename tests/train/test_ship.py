@@ -12,6 +12,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from agents import SB3Agent
+from eval.leaderboard import run_leaderboard
 from segway_env import StepReference
 from segway_env.formulation import v1_features
 from train.cli import train
@@ -92,6 +93,19 @@ def test_ship_exports_the_median_seed_with_its_spread(runs: list[Path], tmp_path
     assert shipped.env_id == "Segway-v0"
     evaluation = json.loads((entry / "evaluation.json").read_text())
     assert evaluation["agent"]["agent"] == "tiny-v1"
+    # the other seeds ride along as the entry's seed variants, each its own chosen checkpoint
+    assert shipped.seed_label == doc["shipped"]
+    others = {k for k in doc["seeds"] if k != doc["shipped"]}
+    assert set(shipped.seed_variants) == others
+    assert sorted(p.name for p in (entry / "seeds").iterdir()) == sorted(k.replace(" ", "") for k in others)
+    for label, variant in shipped.seed_variants.items():
+        assert variant.name == f"tiny-v1 ({label.replace(' ', '')})" and variant.seed_variants == {}
+        steps = json.loads((entry / "seeds.json").read_text())["seeds"][label]["selected_timesteps"]
+        source = Path(doc["seeds"][label]["run_dir"]) / "checkpoints" / f"model_{steps}_steps.zip"
+        assert (entry / "seeds" / label.replace(" ", "") / "model.zip").read_bytes() == source.read_bytes()
+    board = run_leaderboard([shipped], ("step",), episodes=1, frequency=False, progress=False)
+    (row,) = (r for r in board.document["rows"] if r["agent"] == "tiny-v1")
+    assert row["seeds"]["n_seeds"] == 3
 
 
 def test_selection_scores_only_checkpoints_from_first(runs: list[Path]) -> None:
