@@ -132,13 +132,20 @@ def ship(
         print(f"{label}: best checkpoint {best.name}, validation return {top['mean_return']:.1f}", file=sys.stderr)
     shipped = median_seed({k: float(v["validation"]["mean_return"]) for k, v in chosen.items()})
 
+    # The shipped seed's chosen checkpoint is the entry; the other seeds' go to seeds/seed<k>/, loaded as the
+    # entry's seed_variants and scored by the board beside it.
     target = zoo_dir / name
     target.mkdir(parents=True, exist_ok=True)
-    info = chosen[shipped]
-    run_dir, best, run = Path(info["run_dir"]), info["best"], info["run"]
-    for file in _FILES:
-        shutil.copy2(run_dir / file, target / file)
-    steps = copy_checkpoint(best, target)
+    shutil.rmtree(target / "seeds", ignore_errors=True)
+    copied = {}
+    for label, entry in chosen.items():
+        dest = target if label == shipped else target / "seeds" / label.replace(" ", "")
+        dest.mkdir(parents=True, exist_ok=True)
+        for file in _FILES:
+            shutil.copy2(Path(entry["run_dir"]) / file, dest / file)
+        copied[label] = copy_checkpoint(entry["best"], dest)
+    info, steps = chosen[shipped], copied[shipped]
+    run = info["run"]
     write_json_atomic(
         target / "selection.json",
         {
@@ -150,15 +157,6 @@ def ship(
         },
     )
     plot_seed_curves(curves, target / "training_curve.png", f"{name}: {run['algo']} on {run['env_id']}")
-    # The other seeds' chosen checkpoints, loaded as the entry's seed_variants and scored by the board beside it.
-    shutil.rmtree(target / "seeds", ignore_errors=True)
-    for label, entry in chosen.items():
-        if label != shipped:
-            sub = target / "seeds" / label.replace(" ", "")
-            sub.mkdir(parents=True)
-            for file in _FILES:
-                shutil.copy2(Path(entry["run_dir"]) / file, sub / file)
-            copy_checkpoint(entry["best"], sub)
 
     agents = []
     for label, entry in chosen.items():
