@@ -228,11 +228,6 @@ def _episode_costs(
 CHECKPOINT_FILE = "checkpoint.json"
 
 
-def _checkpoint(cfg: ARSConfig, seed: int, state: dict[str, Any]) -> dict[str, Any]:
-    arrays = {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in state.items()}
-    return {"config": _config_json(cfg), "seed": seed, **arrays}
-
-
 def _config_json(cfg: ARSConfig) -> dict[str, Any]:
     config: dict[str, Any] = json.loads(json.dumps(cfg.__dict__))  # tuples as lists, as read back
     return config
@@ -254,8 +249,9 @@ def _saved_state(out: Path, cfg: ARSConfig, seed: int, resume: bool) -> dict[str
     if not path.is_file():
         raise FileNotFoundError(f"--resume: no {CHECKPOINT_FILE} in {out}; start the run without --resume")
     saved: dict[str, Any] = json.loads(path.read_text())
-    if saved["seed"] != seed or saved["config"] != _config_json(cfg):
-        diff = sorted(k for k in saved["config"] if saved["config"][k] != _config_json(cfg).get(k))
+    config = _config_json(cfg)
+    if saved["seed"] != seed or saved["config"] != config:
+        diff = sorted(k for k in saved["config"] if saved["config"][k] != config.get(k))
         raise ValueError(
             f"--resume: {path} was written by seed {saved['seed']} with other settings ({', '.join(diff) or 'seed'} "
             "differ); resume with the run's own options or start it in another --out"
@@ -355,9 +351,11 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print, resume: bo
         )
         write_json_atomic(out / "curve.json", curve)
         state = {
+            "config": _config_json(cfg),
+            "seed": seed,
             "iteration": it,
-            "theta": theta,
-            "scale": scale,
+            "theta": theta.tolist(),
+            "scale": scale.tolist(),
             "moments": [moments[0], moments[1].tolist(), moments[2].tolist()],
             "best": [best[0], best[1].tolist(), best[2].tolist(), best[3], best[4]],
             "env_steps": env_steps,
@@ -366,7 +364,7 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print, resume: bo
             "wall_seconds": time.perf_counter() - wall0,
             "cpu_seconds": time.process_time() - cpu0,
         }
-        write_json_atomic(path, _checkpoint(cfg, seed, state))
+        write_json_atomic(path, state)
     agent = LinearPolicyAgent(best[1], best[2], cfg.observe, out.name, cfg.history, cfg.filters)
     write_json_atomic(out / POLICY_FILE, agent.to_dict())
     run = {
@@ -508,20 +506,22 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     runs = [args.out / f"seed{s}" for s in args.seeds]
     if not args.ship_only:
-        todo = [(s, d) for s, d in zip(args.seeds, runs, strict=True) if not (d / "run.json").is_file()]
+        todo = []
         for s, run_dir in zip(args.seeds, runs, strict=True):
-            if (s, run_dir) not in todo:
+            if (run_dir / "run.json").is_file():
                 print(f"seed {s}: finished before, skipped", file=sys.stderr)
+            else:
+                todo.append((s, run_dir, args.resume and (run_dir / CHECKPOINT_FILE).is_file()))
         try:  # train_ars's own checks, for every seed before any trains
-            for s, run_dir in todo:
-                _saved_state(run_dir, cfg, s, args.resume and (run_dir / CHECKPOINT_FILE).is_file())
+            for s, run_dir, resume in todo:
+                _saved_state(run_dir, cfg, s, resume)
         except (FileExistsError, ValueError) as exc:
             print(f"train.ars: error: {exc}", file=sys.stderr)
             return 2
-        for s, run_dir in todo:
+        for s, run_dir, resume in todo:
             checkpoint = run_dir / CHECKPOINT_FILE
             try:
-                train_ars(cfg, s, run_dir, log=_log, resume=checkpoint.is_file())
+                train_ars(cfg, s, run_dir, log=_log, resume=resume)
             except KeyboardInterrupt:
                 kept = f"{checkpoint} kept, continue with --resume" if checkpoint.is_file() else "no iteration finished"
                 print(f"\nseed {s}: interrupted; {kept}", file=sys.stderr)
