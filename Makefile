@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint run clean bench zoo
+.PHONY: install test test-fast lint run clean bench zoo docs
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,14 @@ lint: $(STAMP)
 
 test: lint
 	SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy $(PY) -m pytest -q
+
+# The edit-test loop: no lint, no tests marked slow. `make test` (what CI runs) before committing.
+test-fast: $(STAMP)
+	SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy $(PY) -m pytest -q -m "not slow"
+
+# The README's generated headline table, from leaderboard/leaderboard.json (a test checks it).
+docs: $(STAMP)
+	$(PY) -m eval.headline
 
 # The main job: every registered agent on every scenario -> out/leaderboard/LEADERBOARD.md (1-2 min).
 run: $(STAMP)
