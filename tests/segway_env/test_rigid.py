@@ -374,7 +374,7 @@ def test_frame_strip_command_writes_the_frames(tmp_path: Any, capsys: pytest.Cap
     pytest.importorskip("pygame")
     import matplotlib.image
 
-    from segway_env.wheeled import main
+    from segway_env.terrain_frames import main
 
     out = tmp_path / "strip.png"
     main(["--out", str(out), "--frames", "2", "--every", "0.2", "--terrain", "bumps"])
