@@ -3,9 +3,11 @@
 A cell is one agent (a registered name such as ``"mrac"`` or a ``segway-train`` run directory) on
 one scenario with a given number of seeds per condition; it returns the per-episode tracking costs
 ``J`` of :func:`eval.runner.run_scenario`, in the scenario's episode order. Every cell is
-deterministic (seeded episodes, deterministic actions), so the same cell gives bit-identical costs
-in-process, in a local process pool and in a Ray task on any node; the scores that follow from the
-costs (:func:`eval.scoring.score_agent`) are the leaderboard's.
+deterministic (seeded episodes, deterministic actions): on one machine the same cell gives the same
+costs in-process, in a local process pool and in a Ray task, and the scores that follow from the
+costs (:func:`eval.scoring.score_agent`) are the leaderboard's. Across CPUs (and batch shapes) a
+learned policy's float32 forward pass may take other torch / BLAS kernels and round differently, so
+there the costs agree to a relative tolerance (1e-6 is what the tests ask), not bit for bit.
 """
 
 from __future__ import annotations

@@ -45,8 +45,17 @@ def test_local_sweep_writes_run_artefacts_and_done_trials(local_sweep: SweepRun)
     assert (local_sweep.out / "sweep.md").read_text().count(lines[2]) == 1
 
 
+#: Agreement asked of two processes' scores of the same cells (float32 kernels differ across CPUs).
+_REL = 1e-6
+
+
 def test_trial_scores_are_the_leaderboards(local_sweep: SweepRun) -> None:
-    """Each trial's score is what the shared evaluator's leaderboard gives its run directory."""
+    """Each trial's score is what the shared evaluator's leaderboard gives its run directory.
+
+    To rel 1e-6, not bit for bit: the trial was scored in another process, and a policy's float32
+    forward pass may take other torch / BLAS kernels there (other CPUs differ by ~1e-10 relative).
+    Any real mismatch (other seeds, episodes or normalisation) moves a score by far more.
+    """
     from agents import SB3Agent
     from eval.leaderboard import run_leaderboard
 
@@ -57,11 +66,11 @@ def test_trial_scores_are_the_leaderboards(local_sweep: SweepRun) -> None:
         [SB3Agent.load(d, name=d.name), "lqr"], ["step", "push"], episodes=1, frequency=False, progress=False
     )
     rows = {r["agent"]: r for r in board.document["rows"]}
-    assert record["score"] == pytest.approx(rows[d.name]["score"], rel=1e-12)
+    assert record["score"] == pytest.approx(rows[d.name]["score"], rel=_REL)
     for s in ("step", "push"):
-        assert record["evaluation"][s]["score"] == pytest.approx(rows[d.name]["scenarios"][s]["score"], rel=1e-12)
+        assert record["evaluation"][s]["score"] == pytest.approx(rows[d.name]["scenarios"][s]["score"], rel=_REL)
     baselines = {b["name"]: b for b in local_sweep.document["baselines"]}
-    assert baselines["lqr"]["score"] == pytest.approx(rows["lqr"]["score"], rel=1e-12)
+    assert baselines["lqr"]["score"] == pytest.approx(rows["lqr"]["score"], rel=_REL)
     assert baselines["mrac"]["score"] == 1.0
 
 
