@@ -7,8 +7,9 @@ Example::
 The run directory receives ``model.zip`` (+ ``vecnormalize.pkl``), ``run.json`` (algo, env id,
 seed, steps, wall time, commit, command line, package versions), ``config.yaml`` (the effective
 configuration), ``env_spec.json``, ``checkpoints/``, ``monitor/`` (episode returns), ``tb/``
-(TensorBoard) and ``training_curve.png``. Ctrl-C or SIGTERM saves a checkpoint before exiting
-(exit code 130); ``--resume`` continues from the newest checkpoint with its step count.
+(TensorBoard) and ``training_curve.png``. Ctrl-C or SIGTERM, at any moment, stops at the next safe
+point (:mod:`train.interrupt`), saves a checkpoint and exits with code 130; ``--resume`` continues
+from the newest checkpoint with its step count.
 """
 
 from __future__ import annotations
@@ -17,9 +18,7 @@ import argparse
 import json
 import re
 import shlex
-import signal
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ from agents.sb3_agent import ALGORITHMS, algorithm_class
 from eval.cli_checks import SEED_MAX, int_option, prepare_output_dir
 from train.artefacts import git_commit, package_versions, write_json_atomic, write_text_atomic
 from train.config import TrainConfig, load_config, parse_overrides, resolve_hyperparams
+from train.interrupt import EXIT_INTERRUPTED, deferred_interrupts, stop_callback
 
 __all__ = ["latest_checkpoint", "main", "train"]
 
@@ -47,10 +47,6 @@ def _policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     if "activation_fn" in kwargs:
         kwargs["activation_fn"] = _activation(kwargs["activation_fn"])
     return kwargs
-
-
-def _raise_interrupt(signum: int, frame: Any) -> None:
-    raise KeyboardInterrupt
 
 
 def latest_checkpoint(directory: Path) -> tuple[Path, int] | None:
@@ -149,7 +145,36 @@ def train(
     command: str | None = None,
     callbacks: list[Any] | None = None,
 ) -> Path:
-    """Train ``cfg`` into ``out``; returns the path of the final ``model.zip``."""
+    """Train ``cfg`` into ``out``; returns the path of the final ``model.zip``.
+
+    Raises ``KeyboardInterrupt`` after saving a checkpoint when SIGINT or SIGTERM arrived (at any
+    moment; see :mod:`train.interrupt`).
+    """
+    with deferred_interrupts() as stop:
+        path = _train(cfg, out, seed, resume, progress_bar, command, callbacks, stop)
+        if stop.requested:
+            raise KeyboardInterrupt
+        return path
+
+
+def _interrupted(model: Any, out: Path, stop: Any) -> None:
+    path = save_checkpoint(model, out)
+    print(
+        f"\n{stop.name}: stopped at {model.num_timesteps} steps; saved {path}; continue with --resume", file=sys.stderr
+    )
+    raise KeyboardInterrupt
+
+
+def _train(
+    cfg: TrainConfig,
+    out: Path,
+    seed: int,
+    resume: bool,
+    progress_bar: bool,
+    command: str | None,
+    callbacks: list[Any] | None,
+    stop: Any,
+) -> Path:
     import torch
     from stable_baselines3.common.callbacks import CallbackList
 
@@ -189,34 +214,23 @@ def train(
         )
     spec = venv.get_attr("spec", [0])[0]
     write_text_atomic(out / "env_spec.json", spec.to_json() + "\n")
+    if stop.requested:  # during start-up: the model as built (or as resumed) is the checkpoint
+        _interrupted(model, out, stop)
 
     remaining = cfg.n_timesteps - done_steps
     started = time.perf_counter()
-    interrupted = False
     if remaining > 0:
-        cb = CallbackList([_Checkpoints.make(cfg.checkpoint_freq, out), *(callbacks or [])])
-        # SIGTERM (what schedulers and `kill` send) is handled like Ctrl-C: checkpoint, then exit.
-        # Signal handlers can only be set in the main thread (Ray Tune runs trainables in threads).
-        main_thread = threading.current_thread() is threading.main_thread()
-        previous_handler = signal.signal(signal.SIGTERM, _raise_interrupt) if main_thread else None
-        try:
-            model.learn(
-                remaining,
-                callback=cb,
-                progress_bar=progress_bar,
-                reset_num_timesteps=checkpoint is None,
-                tb_log_name="run",
-            )
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            if main_thread:
-                signal.signal(signal.SIGTERM, previous_handler)
+        cb = CallbackList([_Checkpoints.make(cfg.checkpoint_freq, out), *(callbacks or []), stop_callback(stop)])
+        model.learn(
+            remaining,
+            callback=cb,
+            progress_bar=progress_bar,
+            reset_num_timesteps=checkpoint is None,
+            tb_log_name="run",
+        )
     wall = time.perf_counter() - started
-    if interrupted:
-        path = save_checkpoint(model, out)
-        print(f"\ninterrupted at {model.num_timesteps} steps; saved {path}; continue with --resume", file=sys.stderr)
-        raise KeyboardInterrupt
+    if stop.requested and model.num_timesteps < cfg.n_timesteps:
+        _interrupted(model, out, stop)
     save_checkpoint(model, out)
     _save(model, venv, out / "model.zip", out / "vecnormalize.pkl")
     previous = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
@@ -269,6 +283,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    with deferred_interrupts() as stop:  # from the start: a signal at any moment leaves a checkpoint
+        code = _main(argv)
+        return EXIT_INTERRUPTED if stop.requested else code
+
+
+def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     try:
         cfg = load_config(args.algo, args.env, args.config)
@@ -298,7 +318,7 @@ def main(argv: list[str] | None = None) -> int:
             callbacks=evaluator_callbacks(cfg, args.out),
         )
     except KeyboardInterrupt:
-        return 130
+        return EXIT_INTERRUPTED
     except (FileExistsError, FileNotFoundError) as exc:
         print(f"segway-train: error: {exc}", file=sys.stderr)
         return 2

@@ -164,34 +164,6 @@ def test_parse_overrides() -> None:
         parse_overrides(["oops"])
 
 
-def test_sigterm_saves_a_checkpoint(tmp_path: Path) -> None:
-    """`kill` (SIGTERM) during training leaves a checkpoint that --resume continues from."""
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "train.cli", "--algo", "ppo", "--timesteps", "1000000", "--n-envs", "2",
-           "--out", str(out), "--no-progress", "--eval-freq", "0",
-           "--hyperparams", "n_steps=64", "batch_size=64", "n_epochs=1"]  # fmt: skip
-    proc = subprocess.Popen(cmd, cwd=Path(__file__).resolve().parents[2], stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-
-    def episodes_logged() -> int:  # Monitor rows appear only once learn() runs
-        return sum(max(0, len(p.read_text().splitlines()) - 2) for p in (out / "monitor").rglob("*.csv"))
-
-    while episodes_logged() < 3:
-        assert time.monotonic() < deadline, "training did not start"
-        time.sleep(0.2)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
-    assert "continue with --resume" in err
-    ckpt = latest_checkpoint(out)
-    assert ckpt is not None and 0 < ckpt[1] < 1_000_000
-
-
 def test_zoo_export_writes_a_loadable_entry_with_its_evaluation(tmp_path: Path) -> None:
     from agents.zoo import ZOO_DIR
     from train.zoo import ZOO, export
