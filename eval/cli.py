@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from eval.cli_checks import int_option, prepare_output_dir
-from eval.leaderboard import run_leaderboard, write_board
+from eval.leaderboard import failures, run_leaderboard, write_board
 from eval.registry import agent_names
 from eval.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, get_scenario
 
@@ -28,6 +28,20 @@ def _print_summary(document: dict[str, Any], out: str, plots: bool = True) -> No
         ci = "" if r["score_ci"] is None else f"[{r['score_ci'][0]:.2f}, {r['score_ci'][1]:.2f}]"
         print(f"{i:>4}  {r['agent']:<16} {r['env_id']:<18} {score:>7}  {ci}")
     print(f"wrote {out}/LEADERBOARD.md, leaderboard.csv, leaderboard.json" + (" and the PNG plots" if plots else ""))
+
+
+def _exit_code(board: Any, prog: str) -> int:
+    """1, with every reason printed, if an agent failed a run (its n/a on the board is not a score)."""
+    failed = failures(board)
+    for line in failed:
+        print(f"{prog}: error: {line}", file=sys.stderr)
+    if failed:
+        print(
+            f"{prog}: {len(failed)} run(s) failed and show n/a on the board; fix the agent's predict "
+            "(segway-eval --check MODULE:FACTORY tests it) or leave it out",
+            file=sys.stderr,
+        )
+    return 1 if failed else 0
 
 
 def leaderboard_main(argv: Sequence[str] | None = None) -> int:
@@ -85,7 +99,7 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
         return 2
     _print_summary(board.document, args.out, plots=not args.no_plots)
     print(f"wall time {board.wall_time:.1f} s")
-    return 0
+    return _exit_code(board, "segway-leaderboard")
 
 
 def eval_main(argv: Sequence[str] | None = None) -> int:
@@ -122,7 +136,7 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
         print(f"segway-eval: error: {exc}", file=sys.stderr)
         return 2
     _print_summary(board.document, args.out, plots=not args.no_plots)
-    return 0
+    return _exit_code(board, "segway-eval")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -37,6 +37,7 @@ __all__ = [
     "Progress",
     "board_csv",
     "board_markdown",
+    "failures",
     "run_leaderboard",
     "write_board",
 ]
@@ -130,7 +131,7 @@ def run_leaderboard(
             res.adaptation = adaptation_gain(agent, res.runs)
             for s in scen:
                 msg = r[s.name]
-                if isinstance(msg, str) and not msg.startswith("n/a: scenario") and log is not None:
+                if _failed(msg) and log is not None:
                     log(f"warning: {res.name} failed on {s.name}: {msg}")
         if frequency:
             for i, (res, agent) in enumerate(zip(results, built, strict=True)):
@@ -153,6 +154,16 @@ def run_leaderboard(
     wall = time.perf_counter() - start
     man = manifest(results, scen, wall, argv)
     return Board(results, scen, build_document(results, scen, man), wall)
+
+
+def _failed(outcome: object) -> bool:
+    """A run that ended in an error (a string), not one skipped as not applicable to the agent."""
+    return isinstance(outcome, str) and not outcome.startswith("n/a: scenario")
+
+
+def failures(board: Board) -> list[str]:
+    """``"<agent> on <scenario>: <reason>"`` for every run that failed (it shows n/a on the board)."""
+    return [f"{a.name} on {s}: {msg}" for a in board.agents for s, msg in a.runs.items() if _failed(msg)]
 
 
 def _check_workers(workers: int) -> None:

@@ -21,11 +21,11 @@ accepts, besides a registered name:
 - an object with ``predict`` (Python API: ``evaluate(my_agent, "step")``);
 - a run directory (``segway-train --out`` folder or zoo entry with ``model.zip``, ``run.json`` and
   ``vecnormalize.pkl``): loaded with :meth:`agents.sb3_agent.SB3Agent.load`, normalisation included;
-- ``path/to/model.zip``: a bare stable-baselines3 model, loaded with the algorithm named by a prefix
-  ``ppo:path.zip`` (``a2c``, ``ddpg``, ``ppo``, ``sac``, ``td3``, ``recurrentppo``, ``tqc``, ``trpo``)
-  or, without one, with each of those in turn; its env id follows from its observation space
-  (6 → ``Segway-v0``, 4 → ``SegwayMeasured-v0``). Models trained under ``VecNormalize`` must be
-  wrapped by the user (a ``predict`` that normalises with the saved statistics);
+- ``path/to/model.zip``: a self-contained model file (every ``segway-train`` model and checkpoint
+  is one: :mod:`agents.bundle`), or one with its run folder's ``vecnormalize.pkl`` and
+  ``run.json`` beside it; a bare SB3 file is refused with the ``python -m agents.bundle`` command
+  that records whether it needs statistics. An optional prefix (``ppo:``, ``sac:``, ``td3:``,
+  ``recurrentppo:``) must agree with the file;
 - ``package.module:attribute``: a Python object with ``predict``, or a zero-argument factory
   returning one.
 """
@@ -59,7 +59,6 @@ ENV_IDS: dict[str, str] = {"Segway-v0": "state", "SegwayMeasured-v0": "measured"
 #: The agent every score is normalised by: ``J(mrac) / J(agent)``.
 REFERENCE_AGENT = "mrac"
 _OBS_DIM_TO_ENV = {6: "Segway-v0", 4: "SegwayMeasured-v0"}
-_SB3_ALGOS = ("ppo", "sac", "td3", "a2c", "ddpg", "recurrentppo", "tqc", "trpo")
 ENTRY_POINT_GROUP = "segway_gym.agents"
 
 
@@ -184,58 +183,45 @@ def _check_agent(agent: Any, source: str) -> Any:
     return agent
 
 
-def _sb3_agent(model: Any, name: str) -> Any:
-    """A bare SB3 model as an :class:`agents.SB3Agent` (raw observations); env id from its observation size."""
-    from agents.sb3_agent import SB3Agent
-
-    shape = getattr(model.observation_space, "shape", None)
-    dim = shape[0] if shape and len(shape) == 1 else None
-    if dim not in _OBS_DIM_TO_ENV:
-        raise ValueError(
-            f"SB3 model {name!r} observes shape {shape}; the Segway envs observe (6,) (Segway-v0) "
-            "or (4,) (SegwayMeasured-v0)"
-        )
-    return SB3Agent(model, _OBS_DIM_TO_ENV[dim], None, name=name)
+#: ``segway-eval --agent ALGO:path.zip`` prefixes and the algorithm each names.
+_PREFIXES = {
+    "ppo": "ppo",
+    "sac": "sac",
+    "td3": "td3",
+    "recurrentppo": "recurrent_ppo",
+    "recurrent_ppo": "recurrent_ppo",
+}
 
 
 def _load_sb3(spec: str) -> Any:
-    algo, sep, path_str = spec.partition(":")
-    if not sep or algo.lower() not in _SB3_ALGOS:
-        algo, path_str = "", spec
+    """A model file, self-contained (:mod:`agents.bundle`) or with its run folder's statistics beside it."""
+    prefix, sep, path_str = spec.partition(":")
+    if not sep or len(prefix) < 2:  # no prefix (a Windows drive letter is not one)
+        prefix, path_str = "", spec
+    elif prefix.lower() not in _PREFIXES:
+        raise ValueError(f"--agent {spec!r}: unknown algorithm prefix {prefix!r}; use one of {sorted(_PREFIXES)}")
     path = Path(path_str)
     if not path.is_file():
         raise FileNotFoundError(f"SB3 model file {str(path)!r} does not exist; check the path passed to --agent")
-    from agents.sb3_agent import SB3Agent, run_directory_of
+    from agents.bundle import bundle_command, bundled_run, load_bundled
+    from agents.sb3_agent import AgentLoadError, SB3Agent, model_algorithm, run_directory_of
 
+    written_by = model_algorithm(path)  # also refuses a truncated or corrupt file, by name
+    if prefix and written_by is not None and _PREFIXES[prefix.lower()] != written_by:
+        raise AgentLoadError(
+            f"--agent {spec!r}: the prefix says {_PREFIXES[prefix.lower()]!r}, but {path} was written by "
+            f"{written_by!r}; drop the prefix or write {written_by.replace('_', '')}:{path}"
+        )
+    if bundled_run(path) is not None:  # self-contained: its own record and statistics
+        return load_bundled(path, name=_file_label(path))
     if (run_dir := run_directory_of(path)) is not None:  # never score a model without its VecNormalize statistics
         return SB3Agent.load(run_dir)
-    try:
-        import sb3_contrib
-        import stable_baselines3
-    except ImportError as exc:
-        raise ImportError(f'loading {path} needs stable-baselines3: pip install "segway-gym[train]" ({exc})') from exc
-    classes: dict[str, Any] = {
-        "ppo": stable_baselines3.PPO,
-        "sac": stable_baselines3.SAC,
-        "td3": stable_baselines3.TD3,
-        "a2c": stable_baselines3.A2C,
-        "ddpg": stable_baselines3.DDPG,
-        "recurrentppo": sb3_contrib.RecurrentPPO,
-        "tqc": sb3_contrib.TQC,
-        "trpo": sb3_contrib.TRPO,
-    }
-    tried = [algo.lower()] if algo else list(_SB3_ALGOS)
-    errors = []
-    for key in tried:
-        try:
-            model = classes[key].load(path, device="cpu")
-        except Exception as exc:  # a wrong algorithm class fails in many ways; try the next one
-            errors.append(f"{key}: {type(exc).__name__}: {exc}"[:200])
-            continue
-        return _sb3_agent(model, path.stem)
-    raise ValueError(
-        f"could not load {path} as any of {tried}; prefix the algorithm, e.g. 'sac:{path}'. " + "; ".join(errors)
-    )
+    raise AgentLoadError(f"{path}: {bundle_command(path)}")
+
+
+def _file_label(path: Path) -> str:
+    """``runs/ppo/model.zip`` -> ``ppo`` (its folder, as a run folder is named), ``best.zip`` -> ``best``."""
+    return path.resolve().parent.name if path.name == "model.zip" else path.stem
 
 
 def _load_object(spec: str) -> Any:

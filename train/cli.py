@@ -86,24 +86,33 @@ def _make_venv(cfg: TrainConfig, seed: int, out: Path, vecnormalize: Path | None
     return venv
 
 
-def _save(model: Any, venv: Any, model_path: Path, vn_path: Path) -> None:
-    """Model and normalisation statistics, each written atomically."""
+def _record(cfg: TrainConfig, seed: int) -> dict[str, Any]:
+    """What a model file must carry to be scored alone (:mod:`agents.bundle`)."""
+    return {"algo": cfg.algo, "env_id": cfg.env_id, "history": cfg.history, "normalize": cfg.normalize, "seed": seed}
+
+
+def _save(model: Any, venv: Any, model_path: Path, vn_path: Path, record: dict[str, Any]) -> None:
+    """Normalisation statistics and the self-contained model (record and statistics inside), each atomic."""
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from agents.bundle import embed
     from eval.atomic import atomic_path
 
-    with atomic_path(model_path) as tmp, tmp.open("wb") as fh:
-        model.save(fh)
-    if isinstance(venv, VecNormalize):
+    normalized = isinstance(venv, VecNormalize)
+    if normalized:
         with atomic_path(vn_path) as tmp:
             venv.save(str(tmp))
+    with atomic_path(model_path) as tmp:
+        with tmp.open("wb") as fh:
+            model.save(fh)
+        embed(tmp, {**record, "normalize": normalized}, vn_path if normalized else None)
 
 
 class _Checkpoints:
     """SB3 callback factory: a checkpoint every ``freq`` env steps, written atomically."""
 
     @staticmethod
-    def make(freq: int, directory: Path) -> Any:
+    def make(freq: int, directory: Path, record: dict[str, Any]) -> Any:
         from stable_baselines3.common.callbacks import BaseCallback
 
         class CheckpointAtomic(BaseCallback):
@@ -116,18 +125,18 @@ class _Checkpoints:
 
             def _on_step(self) -> bool:
                 if freq and self.num_timesteps >= self._next:
-                    save_checkpoint(self.model, directory)
+                    save_checkpoint(self.model, directory, record)
                     self._next += freq
                 return True
 
         return CheckpointAtomic()
 
 
-def save_checkpoint(model: Any, directory: Path) -> Path:
-    """Save ``model`` (and its VecNormalize) as ``checkpoints/model_<steps>_steps.zip``."""
+def save_checkpoint(model: Any, directory: Path, record: dict[str, Any]) -> Path:
+    """Save ``model`` (and its VecNormalize) as ``checkpoints/model_<steps>_steps.zip``, self-contained."""
     steps = int(model.num_timesteps)
     path = directory / "checkpoints" / f"model_{steps}_steps.zip"
-    _save(model, model.get_env(), path, directory / "checkpoints" / f"vecnormalize_{steps}_steps.pkl")
+    _save(model, model.get_env(), path, directory / "checkpoints" / f"vecnormalize_{steps}_steps.pkl", record)
     if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
         from eval.atomic import atomic_path
 
@@ -157,11 +166,10 @@ def train(
         return path
 
 
-def _interrupted(model: Any, out: Path, stop: Any) -> None:
-    path = save_checkpoint(model, out)
-    print(
-        f"\n{stop.name}: stopped at {model.num_timesteps} steps; saved {path}; continue with --resume", file=sys.stderr
-    )
+def _interrupted(model: Any, out: Path, stop: Any, record: dict[str, Any]) -> None:
+    path = save_checkpoint(model, out, record)
+    cause = stop.name if stop.requested else "KeyboardInterrupt"
+    print(f"\n{cause}: stopped at {model.num_timesteps} steps; saved {path}; continue with --resume", file=sys.stderr)
     raise KeyboardInterrupt
 
 
@@ -191,6 +199,7 @@ def _train(
 
     write_text_atomic(out / "config.yaml", yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     write_text_atomic(out / "command.txt", (command or "") + "\n")
+    record = _record(cfg, seed)
     done_steps = 0
     if checkpoint is not None:
         model_path, done_steps = checkpoint
@@ -215,24 +224,30 @@ def _train(
     spec = venv.get_attr("spec", [0])[0]
     write_text_atomic(out / "env_spec.json", spec.to_json() + "\n")
     if stop.requested:  # during start-up: the model as built (or as resumed) is the checkpoint
-        _interrupted(model, out, stop)
+        _interrupted(model, out, stop, record)
 
     remaining = cfg.n_timesteps - done_steps
     started = time.perf_counter()
     if remaining > 0:
-        cb = CallbackList([_Checkpoints.make(cfg.checkpoint_freq, out), *(callbacks or []), stop_callback(stop)])
-        model.learn(
-            remaining,
-            callback=cb,
-            progress_bar=progress_bar,
-            reset_num_timesteps=checkpoint is None,
-            tb_log_name="run",
-        )
+        checkpoints = _Checkpoints.make(cfg.checkpoint_freq, out, record)
+        cb = CallbackList([checkpoints, *(callbacks or []), stop_callback(stop)])
+        try:
+            model.learn(
+                remaining,
+                callback=cb,
+                progress_bar=progress_bar,
+                reset_num_timesteps=checkpoint is None,
+                tb_log_name="run",
+            )
+        except KeyboardInterrupt:
+            if stop.requested:  # a second signal: stop at once, as its note said
+                raise
+            _interrupted(model, out, stop, record)  # raised by other code (a callback, a notebook): best effort
     wall = time.perf_counter() - started
     if stop.requested and model.num_timesteps < cfg.n_timesteps:
-        _interrupted(model, out, stop)
-    save_checkpoint(model, out)
-    _save(model, venv, out / "model.zip", out / "vecnormalize.pkl")
+        _interrupted(model, out, stop, record)
+    save_checkpoint(model, out, record)
+    _save(model, venv, out / "model.zip", out / "vecnormalize.pkl", record)
     previous = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
     run = {
         "algo": cfg.algo,

@@ -73,6 +73,11 @@ def test_an_sb3_model_file_is_an_agent(tmp_path: Path) -> None:
     model = sb3.PPO("MlpPolicy", gym.make("Segway-v0"), n_steps=64, batch_size=64, seed=0, device="cpu")
     path = tmp_path / "tiny.zip"
     model.save(path)
+    with pytest.raises(ValueError, match=r"agents\.bundle"):  # a bare file does not say whether it needs statistics
+        resolve_agent(str(path))
+    from agents.bundle import main as bundle
+
+    assert bundle([str(path), "--algo", "ppo", "--env-id", "Segway-v0", "--raw"]) == 0
     for spec in (str(path), f"ppo:{path}"):
         agent = resolve_agent(spec)
         assert agent.env_id == "Segway-v0" and agent.name == "tiny"
