@@ -7,8 +7,9 @@ Example::
 The run directory receives ``model.zip`` (+ ``vecnormalize.pkl``), ``run.json`` (algo, env id,
 seed, steps, wall time, commit, command line, package versions), ``config.yaml`` (the effective
 configuration), ``env_spec.json``, ``checkpoints/``, ``monitor/`` (episode returns), ``tb/``
-(TensorBoard) and ``training_curve.png``. Ctrl-C or SIGTERM saves a checkpoint before exiting
-(exit code 130); ``--resume`` continues from the newest checkpoint with its step count.
+(TensorBoard) and ``training_curve.png``. Ctrl-C or SIGTERM, at any moment, stops at the next safe
+point (:mod:`train.interrupt`), saves a checkpoint and exits with code 130; ``--resume`` continues
+from the newest checkpoint with its step count.
 """
 
 from __future__ import annotations
@@ -17,9 +18,7 @@ import argparse
 import json
 import re
 import shlex
-import signal
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ from agents.sb3_agent import ALGORITHMS, algorithm_class
 from eval.cli_checks import SEED_MAX, int_option, prepare_output_dir
 from train.artefacts import git_commit, package_versions, write_json_atomic, write_text_atomic
 from train.config import TrainConfig, load_config, parse_overrides, resolve_hyperparams
+from train.interrupt import EXIT_INTERRUPTED, deferred_interrupts, stop_callback
 
 __all__ = ["latest_checkpoint", "main", "train"]
 
@@ -47,10 +47,6 @@ def _policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     if "activation_fn" in kwargs:
         kwargs["activation_fn"] = _activation(kwargs["activation_fn"])
     return kwargs
-
-
-def _raise_interrupt(signum: int, frame: Any) -> None:
-    raise KeyboardInterrupt
 
 
 def latest_checkpoint(directory: Path) -> tuple[Path, int] | None:
@@ -90,24 +86,33 @@ def _make_venv(cfg: TrainConfig, seed: int, out: Path, vecnormalize: Path | None
     return venv
 
 
-def _save(model: Any, venv: Any, model_path: Path, vn_path: Path) -> None:
-    """Model and normalisation statistics, each written atomically."""
+def _record(cfg: TrainConfig, seed: int) -> dict[str, Any]:
+    """What a model file must carry to be scored alone (:mod:`agents.bundle`)."""
+    return {"algo": cfg.algo, "env_id": cfg.env_id, "history": cfg.history, "normalize": cfg.normalize, "seed": seed}
+
+
+def _save(model: Any, venv: Any, model_path: Path, vn_path: Path, record: dict[str, Any]) -> None:
+    """Normalisation statistics and the self-contained model (record and statistics inside), each atomic."""
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from agents.bundle import embed
     from eval.atomic import atomic_path
 
-    with atomic_path(model_path) as tmp, tmp.open("wb") as fh:
-        model.save(fh)
-    if isinstance(venv, VecNormalize):
+    normalized = isinstance(venv, VecNormalize)
+    if normalized:
         with atomic_path(vn_path) as tmp:
             venv.save(str(tmp))
+    with atomic_path(model_path) as tmp:
+        with tmp.open("wb") as fh:
+            model.save(fh)
+        embed(tmp, {**record, "normalize": normalized}, vn_path if normalized else None)
 
 
 class _Checkpoints:
     """SB3 callback factory: a checkpoint every ``freq`` env steps, written atomically."""
 
     @staticmethod
-    def make(freq: int, directory: Path) -> Any:
+    def make(freq: int, directory: Path, record: dict[str, Any]) -> Any:
         from stable_baselines3.common.callbacks import BaseCallback
 
         class CheckpointAtomic(BaseCallback):
@@ -120,18 +125,18 @@ class _Checkpoints:
 
             def _on_step(self) -> bool:
                 if freq and self.num_timesteps >= self._next:
-                    save_checkpoint(self.model, directory)
+                    save_checkpoint(self.model, directory, record)
                     self._next += freq
                 return True
 
         return CheckpointAtomic()
 
 
-def save_checkpoint(model: Any, directory: Path) -> Path:
-    """Save ``model`` (and its VecNormalize) as ``checkpoints/model_<steps>_steps.zip``."""
+def save_checkpoint(model: Any, directory: Path, record: dict[str, Any]) -> Path:
+    """Save ``model`` (and its VecNormalize) as ``checkpoints/model_<steps>_steps.zip``, self-contained."""
     steps = int(model.num_timesteps)
     path = directory / "checkpoints" / f"model_{steps}_steps.zip"
-    _save(model, model.get_env(), path, directory / "checkpoints" / f"vecnormalize_{steps}_steps.pkl")
+    _save(model, model.get_env(), path, directory / "checkpoints" / f"vecnormalize_{steps}_steps.pkl", record)
     if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
         from eval.atomic import atomic_path
 
@@ -149,7 +154,35 @@ def train(
     command: str | None = None,
     callbacks: list[Any] | None = None,
 ) -> Path:
-    """Train ``cfg`` into ``out``; returns the path of the final ``model.zip``."""
+    """Train ``cfg`` into ``out``; returns the path of the final ``model.zip``.
+
+    Raises ``KeyboardInterrupt`` after saving a checkpoint when SIGINT or SIGTERM arrived (at any
+    moment; see :mod:`train.interrupt`).
+    """
+    with deferred_interrupts() as stop:
+        path = _train(cfg, out, seed, resume, progress_bar, command, callbacks, stop)
+        if stop.requested:
+            raise KeyboardInterrupt
+        return path
+
+
+def _interrupted(model: Any, out: Path, stop: Any, record: dict[str, Any]) -> None:
+    path = save_checkpoint(model, out, record)
+    cause = stop.name if stop.requested else "KeyboardInterrupt"
+    print(f"\n{cause}: stopped at {model.num_timesteps} steps; saved {path}; continue with --resume", file=sys.stderr)
+    raise KeyboardInterrupt
+
+
+def _train(
+    cfg: TrainConfig,
+    out: Path,
+    seed: int,
+    resume: bool,
+    progress_bar: bool,
+    command: str | None,
+    callbacks: list[Any] | None,
+    stop: Any,
+) -> Path:
     import torch
     from stable_baselines3.common.callbacks import CallbackList
 
@@ -166,6 +199,7 @@ def train(
 
     write_text_atomic(out / "config.yaml", yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     write_text_atomic(out / "command.txt", (command or "") + "\n")
+    record = _record(cfg, seed)
     done_steps = 0
     if checkpoint is not None:
         model_path, done_steps = checkpoint
@@ -189,16 +223,14 @@ def train(
         )
     spec = venv.get_attr("spec", [0])[0]
     write_text_atomic(out / "env_spec.json", spec.to_json() + "\n")
+    if stop.requested:  # during start-up: the model as built (or as resumed) is the checkpoint
+        _interrupted(model, out, stop, record)
 
     remaining = cfg.n_timesteps - done_steps
     started = time.perf_counter()
-    interrupted = False
     if remaining > 0:
-        cb = CallbackList([_Checkpoints.make(cfg.checkpoint_freq, out), *(callbacks or [])])
-        # SIGTERM (what schedulers and `kill` send) is handled like Ctrl-C: checkpoint, then exit.
-        # Signal handlers can only be set in the main thread (Ray Tune runs trainables in threads).
-        main_thread = threading.current_thread() is threading.main_thread()
-        previous_handler = signal.signal(signal.SIGTERM, _raise_interrupt) if main_thread else None
+        checkpoints = _Checkpoints.make(cfg.checkpoint_freq, out, record)
+        cb = CallbackList([checkpoints, *(callbacks or []), stop_callback(stop)])
         try:
             model.learn(
                 remaining,
@@ -208,17 +240,14 @@ def train(
                 tb_log_name="run",
             )
         except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            if main_thread:
-                signal.signal(signal.SIGTERM, previous_handler)
+            if stop.requested:  # a second signal: stop at once, as its note said
+                raise
+            _interrupted(model, out, stop, record)  # raised by other code (a callback, a notebook): best effort
     wall = time.perf_counter() - started
-    if interrupted:
-        path = save_checkpoint(model, out)
-        print(f"\ninterrupted at {model.num_timesteps} steps; saved {path}; continue with --resume", file=sys.stderr)
-        raise KeyboardInterrupt
-    save_checkpoint(model, out)
-    _save(model, venv, out / "model.zip", out / "vecnormalize.pkl")
+    if stop.requested and model.num_timesteps < cfg.n_timesteps:
+        _interrupted(model, out, stop, record)
+    save_checkpoint(model, out, record)
+    _save(model, venv, out / "model.zip", out / "vecnormalize.pkl", record)
     previous = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
     run = {
         "algo": cfg.algo,
@@ -269,6 +298,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    with deferred_interrupts() as stop:  # from the start: a signal at any moment leaves a checkpoint
+        code = _main(argv)
+        return EXIT_INTERRUPTED if stop.requested else code
+
+
+def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     try:
         cfg = load_config(args.algo, args.env, args.config)
@@ -298,7 +333,7 @@ def main(argv: list[str] | None = None) -> int:
             callbacks=evaluator_callbacks(cfg, args.out),
         )
     except KeyboardInterrupt:
-        return 130
+        return EXIT_INTERRUPTED
     except (FileExistsError, FileNotFoundError) as exc:
         print(f"segway-train: error: {exc}", file=sys.stderr)
         return 2
