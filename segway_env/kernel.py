@@ -13,9 +13,8 @@ numpy reference :func:`~segway_env.dynamics.rk4_step` the kernel agrees to round
 
 Compiled functions are cached on disk (``cache=True``): the first import on a machine compiles
 them (:data:`compile_seconds` measures it; a few seconds), later imports load them.
-Threads: the vector env runs its rows on numba's threads from :data:`PARALLEL_ROWS` rows on
-(``numba.set_num_threads`` / ``NUMBA_NUM_THREADS`` choose how many; 1 keeps it serial, which is
-the faster choice on a machine whose cores are busy with other work).
+Threads: the vector env runs :func:`step_rows` (parallel) or :func:`step_rows_serial`, as its
+``threads`` setting and :class:`segway_env.threads.KernelThreads` choose.
 """
 
 from __future__ import annotations
@@ -37,7 +36,6 @@ except ImportError as exc:  # pragma: no cover - numba is a required dependency
 from segway_env.dynamics import _accelerations
 
 __all__ = [
-    "PARALLEL_ROWS",
     "compile_seconds",
     "constants",
     "mixture_at",
@@ -55,9 +53,6 @@ __all__ = [
 ]
 
 _acc = numba.njit(cache=True)(_accelerations)
-
-#: Rows from which the vector env's step runs in parallel (below it a parallel region costs more).
-PARALLEL_ROWS = 256
 
 
 @numba.njit(cache=True)

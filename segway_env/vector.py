@@ -43,7 +43,6 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any, cast
 
-import numba
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
@@ -55,6 +54,7 @@ from segway_env import kernel
 from segway_env.config import ConfigView, EnvConfig
 from segway_env.disturbances import PushSchedule, RandomPushes
 from segway_env.episode import ReferenceTables, Starts, check_options, draw_starts, fixed_push_table
+from segway_env.threads import KernelThreads
 from segway_env.vector_info import COST_KEYS, add_final, vector_info
 
 __all__ = ["SegwayVectorEnv"]
@@ -95,6 +95,11 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         SB3's ``VecEnv`` needs; see :mod:`segway_env.sb3`).
     render_mode : {"rgb_array"} or None
         ``render()`` returns a tuple of one RGB frame per row (as ``SyncVectorEnv`` does).
+    threads : "auto" or int
+        numba threads of the step (:mod:`segway_env.threads`): ``"auto"`` (default) times the
+        serial and the parallel kernel and runs the faster, so a loaded machine gets the serial
+        loop; ``1`` always serial; ``k >= 2`` always parallel on ``k`` threads. The numbers are the
+        same bits whichever runs.
     config : EnvConfig, optional
         The whole configuration; the keywords below replace its fields.
     **keywords
@@ -124,6 +129,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         max_episode_steps: int | None = 1000,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
+        threads: int | str = "auto",
         config: EnvConfig | None = None,
         **keywords: Any,
     ) -> None:
@@ -146,6 +152,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         self.config = EnvConfig.build("SegwayVectorEnv", config, keywords)
         kernel.warm_up()
         n = self.num_envs = int(num_envs)
+        self._threads = KernelThreads(threads, n)
         self.autoreset_mode = mode
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "autoreset_mode": mode, "render_fps": max(1, round(1.0 / self.dt))}
@@ -304,10 +311,8 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         z = self._step_noise(active, any_reset)
         out = np.empty((n, 9))
         tables = self._tables
-        rows_kernel = (
-            kernel.step_rows if n >= kernel.PARALLEL_ROWS and numba.get_num_threads() > 1 else kernel.step_rows_serial
-        )
-        rows_kernel(
+        self._threads.run(
+            kernel.step_rows_serial, kernel.step_rows,
             a, active, self._states, self._masses, push, self._k, self._r_now, self._rd_now, self._delay,
             self._delay_pos, tables.times, self._ref_index, tables.r, tables.rd, self._mixtures, self._counts, z,
             self.config.noise_std, self._obs_high, self._c, self._p, self._force_limit, out, self._obs,

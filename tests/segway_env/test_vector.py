@@ -160,24 +160,20 @@ def test_a_run_is_reproducible_from_its_seed() -> None:
 
 
 def test_serial_and_parallel_kernels_agree_exactly() -> None:
-    """Above PARALLEL_ROWS the rows run on numba's threads; the numbers are those of the serial loop."""
+    """threads=1 (serial loop), threads=k (numba's threads) and "auto" give the same numbers, bit for bit."""
     import numba
 
-    from segway_env import kernel
+    from segway_env.threads import PARALLEL_ROWS
 
     results = []
-    for threads in (1, numba.config.NUMBA_NUM_THREADS):
-        numba.set_num_threads(threads)
-        try:
-            envs = SegwayVectorEnv(kernel.PARALLEL_ROWS + 3, reference="step")
-            envs.reset(seed=2)
-            rng = np.random.default_rng(1)
-            outs = [envs.step(rng.uniform(-1, 1, size=(envs.num_envs, 1)).astype(np.float32)) for _ in range(60)]
-            results.append(outs)
-        finally:
-            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    for a, b in zip(*results, strict=True):
-        assert data_equivalence(a, b, exact=True)
+    for threads in (1, numba.config.NUMBA_NUM_THREADS, "auto"):
+        envs = SegwayVectorEnv(PARALLEL_ROWS + 3, reference="step", threads=threads)
+        envs.reset(seed=2)
+        rng = np.random.default_rng(1)
+        results.append([envs.step(rng.uniform(-1, 1, size=(envs.num_envs, 1)).astype(np.float32)) for _ in range(60)])
+    for other in results[1:]:
+        for a, b in zip(results[0], other, strict=True):
+            assert data_equivalence(a, b, exact=True)
 
 
 def _lqr_gain() -> np.ndarray:  # type: ignore[type-arg]
@@ -284,6 +280,7 @@ def test_vector_api_spaces_metadata_and_seeding(env_id: str) -> None:
         ({"render_mode": "human"}, "render_mode must be None or 'rgb_array'"),
         ({"dt": -0.01}, "dt must be a finite number > 0"),
         ({"observe": "everything"}, "observe must be 'state' or 'measured'"),
+        ({"threads": 0}, "threads must be 'auto' or an integer"),
     ],
 )
 def test_bad_constructor_arguments_are_rejected(kwargs: dict[str, Any], match: str) -> None:

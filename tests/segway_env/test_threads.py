@@ -1,0 +1,78 @@
+"""KernelThreads: the serial/parallel choice of the vector env's step, on fake kernels and a fake clock."""
+
+from __future__ import annotations
+
+import numba
+import pytest
+
+from segway_env import threads as th
+from segway_env.threads import PARALLEL_ROWS, KernelThreads
+
+
+class _Clock:
+    """A clock that each fake kernel advances by its own cost."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+        self.calls: list[str] = []
+
+    def __call__(self) -> float:
+        return self.now
+
+    def kernel(self, name: str, cost: dict[str, float]) -> th.Kernel:
+        def run() -> None:
+            self.calls.append(name)
+            self.now += cost[name]
+
+        return run
+
+
+needs_two = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two numba threads")
+
+
+@needs_two
+def test_auto_runs_the_faster_kernel_and_follows_a_change_of_load() -> None:
+    """Parallel faster: it runs parallel; then it gets 8x slower (busy cores): serial within one probe, and back."""
+    clock = _Clock()
+    cost = {"serial": 1.0, "parallel": 0.5}
+    serial, parallel = clock.kernel("serial", cost), clock.kernel("parallel", cost)
+    chooser = KernelThreads("auto", PARALLEL_ROWS, clock=clock)
+    for _ in range(20):
+        chooser.run(serial, parallel)
+    assert chooser.parallel and clock.calls[-10:] == ["parallel"] * 10
+    cost["parallel"] = 8.0  # the machine got busy
+    clock.calls.clear()
+    for _ in range(200):
+        chooser.run(serial, parallel)
+    assert not chooser.parallel
+    assert clock.calls.count("parallel") <= 1 + 200 // th.PROBE_CALLS  # one slow call, then probes that back off
+    clock.calls.clear()
+    for _ in range(20 * th.MAX_PROBE_CALLS):
+        chooser.run(serial, parallel)
+    assert clock.calls.count("parallel") <= 20 + 7  # the interval doubled to MAX_PROBE_CALLS within 7 probes
+    cost["parallel"] = 0.5  # idle again
+    for _ in range(th.MAX_PROBE_CALLS + 2):
+        chooser.run(serial, parallel)
+    assert chooser.parallel
+
+
+def test_fixed_settings_and_small_envs_never_time_anything() -> None:
+    clock = _Clock()
+    cost = {"serial": 1.0, "parallel": 0.1}
+    serial, parallel = clock.kernel("serial", cost), clock.kernel("parallel", cost)
+    for chooser in (KernelThreads(1, 4096, clock=clock), KernelThreads("auto", PARALLEL_ROWS - 1, clock=clock)):
+        for _ in range(50):
+            chooser.run(serial, parallel)
+        assert not chooser.parallel
+    assert set(clock.calls) == {"serial"}
+    if numba.config.NUMBA_NUM_THREADS >= 2:
+        clock.calls.clear()
+        fixed = KernelThreads(2, 4096, clock=clock)
+        fixed.run(serial, parallel)
+        assert fixed.parallel and clock.calls == ["parallel"]
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "fast", 10_000])
+def test_bad_threads_are_rejected(bad: object) -> None:
+    with pytest.raises(ValueError, match=r"threads must be 'auto' or an integer in \[1, "):
+        KernelThreads(bad, 8)
