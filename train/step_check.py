@@ -1,6 +1,6 @@
 """``python -m train.step_check``: the 1 m step at several rider masses, each agent's ``J`` against a reference agent.
 
-The check of issue 13's first "done when" (a learned agent tracks the 1 m step with
+The check of the zoo's tracking bar (a learned agent tracks the 1 m step with
 ``J ≤ 1.1 × J(lqr)`` at 60, 100 and 140 kg and never falls): every agent runs the ``step m=<m> kg``
 episodes of the ``mass-sweep`` scenario (its seeds, ``episodes`` per mass) with the shared
 evaluator, and the table gives mean ``J``, falls and the ratio to the first agent. An evaluation,

@@ -31,7 +31,7 @@ def test_ars_linear_has_no_position_feedback_so_a_held_step_has_no_steady_state_
 
 @pytest.mark.parametrize("name", ["ars-linear"])
 def test_the_pure_learned_agent_tracks_the_1m_step_within_1_1_lqr(name: str) -> None:
-    # Issue 13's bar: J <= 1.1 x LQR's at 60, 100 and 140 kg, no fall (4 seeds per mass here, 8 in the note).
+    # The zoo's bar for a tracking agent: J <= 1.1 x LQR's at 60, 100 and 140 kg, no fall (4 seeds per mass here).
     rows = step_table(["lqr", name], [60.0, 100.0, 140.0], episodes=4)
     learned = [r for r in rows if r["agent"] == name]
     assert len(learned) == 3

@@ -1,4 +1,4 @@
-"""Kalman-LQR on the board's own episodes: the two targets its docstring reports (issue 12).
+"""Kalman-LQR on the board's own episodes: the two targets its docstring reports.
 
 ``push`` against the board's normaliser (MRAC) on every one of the scenario's seeds, with the
 board's bootstrap interval, and the falls on the opt-in ``rough-terrain`` against the full-state

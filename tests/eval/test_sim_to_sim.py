@@ -1,4 +1,4 @@
-"""The evaluator's pymunk scenarios (issue 7): ``rigid-body``, ``rough-terrain`` and the sim-to-sim section."""
+"""The evaluator's pymunk scenarios ``rigid-body``, ``rough-terrain`` and the sim-to-sim section."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Cross-check of the hand-derived Lagrangian model against pymunk bodies and joints (issue 7).
+"""Cross-check of the hand-derived Lagrangian model against pymunk bodies and joints.
 
 Stated tolerances (measured values in ``docs/rigid_body.md``; about 2.5× the worst measured):
 
