@@ -1,4 +1,4 @@
-r"""Constrained linear MPC on the ZOH model, solved by OSQP where a constraint is active."""
+r"""Constrained linear MPC on the ZOH model: a long, move-blocked horizon around the LQR, solved by OSQP."""
 
 from __future__ import annotations
 
@@ -23,55 +23,83 @@ from segway_env import DT, CostWeights, SegwayParams
 
 __all__ = ["MPCAgent"]
 
+#: OSQP's status values accepted as a solution: ``solved`` (1) and ``solved inaccurate`` (2, counted apart).
+_SOLVED, _SOLVED_INACCURATE = 1, 2
 
-def _check_horizon(horizon: object) -> int:
-    if isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 1:
-        raise ValueError(f"horizon must be an integer >= 1 (control periods), got {horizon!r}; e.g. horizon=50")
-    return int(horizon)
+
+def _check_periods(name: str, value: object, example: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1 (control periods), got {value!r}; e.g. {name}={example}")
+    return int(value)
 
 
 class MPCAgent(ClassicalAgent):
     r"""Constrained linear MPC of the Segway on the nominal ZOH model (``Segway-v0``), Eq. 59 tracking.
 
     At every period, from the tracking error :math:`e_0 = [x - r,\ \dot x,\ \theta,\ \dot\theta]`
-    (``r`` held over the horizon), it minimises over ``N = horizon`` forces
+    (``r`` held over the horizon), it plans ``N = horizon`` forces as the LQR's plus a correction,
+    :math:`F_k = -K e_k + v_k`, and minimises
 
     .. math::
 
-        \sum_{k=0}^{N-1} \big(e_k^T Q e_k + R F_k^2\big) + e_N^T P e_N + \rho \sum_{k=1}^{N} \epsilon_k^2
-        \quad\text{s.t.}\quad e_{k+1} = A_d e_k + B_d F_k,\quad |F_k| \le F_{lim},\quad
-        |\theta_k - \epsilon_k| \le \theta_{lim},
+        \sum_{k=0}^{N-1} \big(e_k^T Q e_k + R F_k^2\big) + e_N^T P e_N + \rho \sum_{i} \epsilon_i^2
+        \quad\text{s.t.}\quad e_{k+1} = A_d e_k + B_d F_k,\quad |F_{k_j}| \le F_{lim},\quad
+        |\theta_{k_i} - \epsilon_i| \le \theta_{lim},
 
     with :math:`(A_d, B_d, Q, R)` and the gain ``K`` of :class:`LQRAgent`, and ``P`` the solution of
     the DARE (:func:`control.dare`). The force limit is hard, the tilt limit soft (a free slack
-    ``ε_k`` per step with weight ``ρ = tilt_penalty``), so the problem is always feasible. It applies ``F_0``.
+    ``ε_i`` per sample, weight ``ρ = tilt_penalty``), so the problem is always feasible (below).
+    It applies ``F_0``.
+
+    Move blocking
+    -------------
+    The correction is one free value ``v_0`` for the applied period, then one value per block of
+    ``block`` periods (``v_k = w_j`` for every ``k`` of block ``j``): ``1 + ⌈(N − 1) / block⌉``
+    unknowns instead of ``N``. Constraints are imposed at the first period of every block
+    (``k_j``; the force, and the tilt from ``k_1 = 1`` on) and on the tilt at ``k = N``. Because
+    each block's first force is :math:`-K e_{k_j} + w_j` and :math:`e_{k_j}` depends on earlier
+    blocks only, every force row can be met in turn: the hard constraints are always feasible.
+    The force between samples is the LQR's feedback around ``w_j`` and may leave the limit in the
+    plan, never in the applied ``F_0`` (a sample itself).
 
     Why it equals the LQR when no constraint is active
     --------------------------------------------------
-    Write :math:`F_k = -K e_k + v_k`. Because ``P`` solves the DARE, the cost is exactly
-    :math:`e_0^T P e_0 + h \sum_k v_k^2` with :math:`h = R + B_d^T P B_d` (completing the square
-    step by step), so the unconstrained optimum is ``v = 0``, i.e. the LQR, and the constrained
-    problem is the projection of ``v = 0`` onto the constraints: a QP with a constant diagonal
-    Hessian whose bounds alone depend on :math:`e_0`. A convex problem whose unconstrained
-    optimum is feasible has it as its constrained optimum, so each period the predicted LQR
-    trajectory :math:`e_k = (A_d - B_d K)^k e_0` is checked for all rows at once (one matrix
-    product); only rows where a constraint would be active go to OSQP. With no active
-    constraint the action is the LQR's (tests/baselines/test_mpc.py checks equality to 1e-12).
+    Because ``P`` solves the DARE, the cost is exactly :math:`e_0^T P e_0 + h \sum_k v_k^2` with
+    :math:`h = R + B_d^T P B_d` (completing the square step by step), i.e.
+    :math:`e_0^T P e_0 + h \sum_j n_j w_j^2` with ``n_j`` the block lengths: a constant diagonal
+    Hessian, no linear term, so the unconstrained optimum is ``w = 0``, the LQR, and only the
+    constraint bounds depend on :math:`e_0`. A convex problem whose unconstrained optimum is
+    feasible has it as its constrained optimum, so each period the predicted LQR trajectory
+    :math:`e_k = (A_d - B_d K)^k e_0` is checked at the constraint samples for all rows at once
+    (one matrix product); only rows where a constraint would be active go to OSQP. With no
+    active constraint the action is the LQR's (tests/baselines/test_mpc.py checks it to 1e-12).
+
+    Why 1.5 s, blocks of 0.1 s and a 0.25 rad tilt limit
+    ----------------------------------------------------
+    The LQR's dominant closed-loop poles are at −1.18 ± 0.77j rad/s (time constant 0.85 s). From
+    a large tilt the force limit binds for the first half second and the rider's backswing (the
+    LQR's fall backwards) peaks about a second after the start: the horizon must reach past that
+    peak for the tilt constraint to brake before the backswing is built up. Blocks of 10 periods
+    (0.1 s, an eighth of the time constant) keep the QP at 16 moves and 16 slacks. The limit sits
+    below the tilts it must hold (the model is linear, the rider is not: at 0.4 rad ``cos θ`` is
+    0.92), so that the plan brakes early enough for the nonlinear backswing; it was chosen on
+    initial tilts 0.36–0.42 rad (README, "MPC").
 
     Solver
     ------
     OSQP (Stellato et al., "OSQP: an operator splitting solver for quadratic programs",
-    Math. Prog. Comp. 2020), set up once; per row only the bounds change, and each row is warm
-    started from its own previous solution shifted by one period (kept in ``state``). A solve
-    that does not reach "solved" falls back to the LQR force clipped to ``F_lim`` and is counted in
-    :attr:`fallbacks`. Every OSQP call is timed (``time.perf_counter``, setup excluded) into
+    Math. Prog. Comp. 2020) on the condensed problem (unknowns ``[w, ε]``), set up once; per row
+    only the bounds change. Each row is warm started (primal and dual) from its own previous
+    solution, shifted by one period (kept in ``state``). A solve whose status is neither
+    "solved" nor "solved inaccurate" falls back to the LQR force clipped to ``F_lim``; every
+    fallback is counted in :attr:`fallbacks` (and :attr:`inaccurate` counts the inaccurate
+    solutions used). Every OSQP call is timed (``time.perf_counter``, setup excluded) into
     :attr:`solve_times`; :attr:`qp_rows` and :attr:`rows` count rows solved by QP and rows seen.
 
     Memory (``state``)
     ------------------
-    ``(z,)``: per row the last QP solution ``[e_1 … e_N, a_0 … a_{N-1}, ε_1 … ε_N]`` (predicted
-    errors, forces in units of ``max_force``, tilt slacks in rad), shape ``(n, 6N)``, shifted by
-    one period; zero at an episode start.
+    ``(x, y)``: per row the last QP's primal ``[w, ε]`` (forces in units of ``max_force``, slacks in
+    rad) and dual, shifted by one period; zero at an episode start.
 
     Linear view
     -----------
@@ -79,30 +107,26 @@ class MPCAgent(ClassicalAgent):
     / max_force``, discrete at ``dt``), which is what the controller is wherever no constraint is
     active.
 
-    Measured
-    --------
-    ``tilt`` scenario (hold ``r = 0`` from ±0.2, ±0.3, ±0.35 rad), version 2, on an idle machine
-    (load average 0.3, 2 cores): 636 of 36 000 row-steps needed a QP (the ±500 N limit binds in
-    the first periods from ±0.35 rad), 0.58 ms per solve on average (median 0.47, p95 1.10, max
-    3.58 ms); no fall; the cost equals the LQR's to four digits. ``make bench``
-    (:mod:`benchmarks.mpc`) repeats the measurement and writes it to ``BENCHMARKS.md``. The 175 N of the ``saturation``
-    scenario is not told to any agent: there the MPC is the clipped LQR unless built with
-    ``force_limit=175.0``. ``tilt_penalty`` 10⁴ instead of 100 made
-    OSQP's iterations 5× as many.
+    The 175 N of the ``saturation`` scenario is not told to any agent: there the MPC plans against
+    the env's 500 N unless built with ``force_limit=175.0``.
 
     Parameters
     ----------
     params, max_force, dt, weights
-        As :class:`LQRAgent` (the same ``K``, ``Q``, ``R``).
+        As :class:`LQRAgent` (the same ``K``, ``Q``, ``R``); the nominal model.
     horizon : int
-        Prediction horizon, control periods (default 50, 0.5 s).
+        Prediction horizon, control periods (default 150, 1.5 s).
+    block : int
+        Periods per move block after the first period (default 10).
     force_limit : float, optional
         Hard limit on ``|F|``, N (default ``max_force``, the env's actuator).
     tilt_limit : float
-        Soft limit on ``|θ_k|``, k = 1…N, rad (default 0.4; the env's fall angle is 0.6).
+        Soft limit on ``|θ|`` at the samples, rad (default 0.25; the env's fall angle is 0.6).
     tilt_penalty : float
-        Weight ``ρ`` of the tilt slack, cost units per rad² per step (default 100; the env's tilt
-        weight is 1).
+        Weight ``ρ`` of a slack, cost units per rad² per sample (default 1e4; the env's tilt weight
+        is 1 per rad² per period).
+    max_iter : int
+        OSQP's iteration limit per solve (default 20 000).
     """
 
     env_id: ClassVar[str] = "Segway-v0"
@@ -116,10 +140,12 @@ class MPCAgent(ClassicalAgent):
         max_force: float = DEFAULT_MAX_FORCE,
         dt: float = DT,
         weights: CostWeights | None = None,
-        horizon: int = 50,
+        horizon: int = 150,
+        block: int = 10,
         force_limit: float | None = None,
-        tilt_limit: float = 0.4,
-        tilt_penalty: float = 100.0,
+        tilt_limit: float = 0.25,
+        tilt_penalty: float = 1e4,
+        max_iter: int = 20_000,
     ) -> None:
         super().__init__(max_force=max_force, dt=dt)
         try:
@@ -129,26 +155,29 @@ class MPCAgent(ClassicalAgent):
         self.lqr = LQRAgent(params=params, max_force=max_force, dt=dt, weights=weights)
         self.params = self.lqr.params
         self.K, self.Ad, self.Bd, self.Q, self.R = self.lqr.K, self.lqr.Ad, self.lqr.Bd, self.lqr.Q, self.lqr.R
-        self.horizon = _check_horizon(horizon)
+        self.horizon = _check_periods("horizon", horizon, 150)
+        self.block = _check_periods("block", block, 10)
         self.force_limit = check_force_limit(force_limit, self.max_force)
         self.tilt_limit = check_positive("tilt_limit", tilt_limit, "rad")
         self.tilt_penalty = check_positive("tilt_penalty", tilt_penalty, "(cost per rad²)")
+        max_iter = _check_periods("max_iter", max_iter, 20_000)
         P, _, _ = control.dare(self.Ad, self.Bd, self.Q, self.R)
         #: Terminal weight, the DARE solution, shape (4, 4).
         self.P: FloatArray = np.asarray(P)
         #: Closed-loop poles of the unconstrained controller (the LQR's), z-plane.
         self.poles: FloatArray = self.lqr.poles
         self._build_prediction()
+        n_w, n_s = len(self.block_starts), len(self.tilt_samples)
         self._solver = osqp.OSQP()
         self._solver.setup(
             P=self._hessian,
-            q=self._linear,
+            q=np.zeros(n_w + n_s),
             A=self._constraints,
-            l=-np.ones(self._constraints.shape[0]),
-            u=np.ones(self._constraints.shape[0]),
-            eps_abs=1e-3,  # polishing then gives the active-set solution to machine precision
-            eps_rel=1e-3,
-            max_iter=4000,
+            l=-np.ones(n_w + n_s),
+            u=np.ones(n_w + n_s),
+            eps_abs=1e-4,  # polishing then gives the active-set solution
+            eps_rel=1e-4,
+            max_iter=max_iter,
             polishing=True,
             verbose=False,
             warm_starting=True,
@@ -156,93 +185,99 @@ class MPCAgent(ClassicalAgent):
         #: Seconds of every OSQP solve since construction (or :meth:`reset_stats`).
         self.solve_times: list[float] = []
         self.fallbacks = 0
+        self.inaccurate = 0
         self.qp_rows = 0
         self.rows = 0
 
     def _build_prediction(self) -> None:
-        """Free response (``v = 0``) and response to ``v`` of the predicted forces and tilts."""
-        N, F = self.horizon, self.max_force
+        """Free response (``w = 0``) and response to each move ``w_j`` of the sampled forces and tilts."""
+        N, F, M = self.horizon, self.max_force, self.block
+        #: First period of every move block, ``k_j`` (``k_0 = 0``, then ``1, 1 + block, …``).
+        self.block_starts: tuple[int, ...] = (0, *range(1, N, M))
+        #: Periods whose predicted tilt is constrained: the block starts from 1 on, and ``N``.
+        self.tilt_samples: tuple[int, ...] = (*self.block_starts[1:], N)
+        n_w = len(self.block_starts)
+        block_of = np.searchsorted(np.asarray(self.block_starts), np.arange(N), side="right") - 1
         Acl = self.Ad - self.Bd @ self.K
-        powers = [np.eye(4)]
-        for _ in range(N):
-            powers.append(Acl @ powers[-1])
-        # Free response: F_k = -K Acl^k e0 (k < N), theta_k = c Acl^k e0 (1 <= k <= N), in units of F / rad.
-        self._free_force = np.vstack([-(self.K @ powers[k]) for k in range(N)]) / F  # (N, 4), units of max_force
-        self._free_tilt = np.vstack([powers[k][2:3] for k in range(1, N + 1)])  # (N, 4)
-        # Sparse QP (states kept as variables, OSQP's MPC form), z = [e_1..e_N, a_0..a_{N-1}, s_1..s_N]
-        # with a_k = F_k / max_force: dynamics as equality rows whose bounds carry Ad e_0, one box row
-        # per force, and theta_k - s_k in [-lim, lim] with the slack s_k free and weighted by rho s_k².
-        nx = 4 * N
-        Bs = self.Bd * F
-        dyn = sparse.lil_matrix((nx, nx + 2 * N))
+        # Simulate the free response and the response to a unit move (in units of max_force) per block.
+        free = np.zeros((N + 1, 4, 4))
+        free[0] = np.eye(4)
+        force_free = np.zeros((N, 4))
+        force_move = np.zeros((N, n_w))
+        resp = np.zeros((N + 1, 4, n_w))
         for k in range(N):
-            dyn[4 * k : 4 * k + 4, 4 * k : 4 * k + 4] = -np.eye(4)
-            if k:
-                dyn[4 * k : 4 * k + 4, 4 * (k - 1) : 4 * k] = self.Ad
-            dyn[4 * k : 4 * k + 4, nx + k] = Bs
-        force = sparse.hstack([sparse.csc_matrix((N, nx)), sparse.eye(N), sparse.csc_matrix((N, N))])
-        pick = sparse.lil_matrix((N, nx))
-        for k in range(N):
-            pick[k, 4 * k + 2] = 1.0
-        tilt = sparse.hstack([pick, sparse.csc_matrix((N, N)), -sparse.eye(N)])
-        self._constraints = sparse.csc_matrix(sparse.vstack([dyn, force, tilt]))
-        R_a = float(self.R[0, 0]) * F * F
-        blocks = [self.Q] * (N - 1) + [self.P]
-        self._hessian = sparse.csc_matrix(
-            2.0 * sparse.block_diag([sparse.block_diag(blocks), sparse.eye(N) * R_a, sparse.eye(N) * self.tilt_penalty])
-        )
-        #: Linear cost term of e_0 (e_0ᵀ Q e_0 is constant), zero.
-        self._linear = np.zeros(nx + 2 * N)
+            move = np.zeros(n_w)
+            move[block_of[k]] = F
+            force_free[k] = -(self.K @ free[k])[0]
+            force_move[k] = -(self.K @ resp[k])[0] + move
+            free[k + 1] = Acl @ free[k]
+            resp[k + 1] = Acl @ resp[k] + self.Bd @ move[None, :]
+        ks, ts = list(self.block_starts), list(self.tilt_samples)
+        # Rows: a = F / max_force at the block starts; tilt at the samples, rad.
+        self._free_force = force_free[ks] / F  # (n_w, 4)
+        self._free_tilt = free[ts, 2, :]  # (n_s, 4)
+        move_force = force_move[ks] / F  # (n_w, n_w), lower triangular with unit diagonal
+        move_tilt = resp[ts, 2, :]  # (n_s, n_w)
+        n_s = len(ts)
+        self._constraints = sparse.csc_matrix(np.block([[move_force, np.zeros((n_w, n_s))], [move_tilt, -np.eye(n_s)]]))
+        h = float((self.R + self.Bd.T @ self.P @ self.Bd)[0, 0]) * F * F
+        lengths = np.bincount(block_of, minlength=n_w).astype(np.float64)
+        self._hessian = sparse.diags(np.r_[2.0 * h * lengths, np.full(n_s, 2.0 * self.tilt_penalty)], format="csc")
+        # Warm-start shift: the move (sample) of now+k is the previous plan's at k + 1.
+        self._shift_w = block_of[np.minimum(np.asarray(ks) + 1, N - 1)]
+        self._shift_s = np.minimum(np.searchsorted(np.asarray(ts), np.asarray(ts) + 1), n_s - 1)
 
     def reset_stats(self) -> None:
         """Forget the timing and counters."""
         self.solve_times.clear()
-        self.fallbacks = self.qp_rows = self.rows = 0
+        self.fallbacks = self.inaccurate = self.qp_rows = self.rows = 0
 
     def _initial_state(self, obs: FloatArray) -> State | None:
-        return (np.zeros((obs.shape[0], 6 * self.horizon)),)
+        n = len(self.block_starts) + len(self.tilt_samples)
+        return (np.zeros((obs.shape[0], n)), np.zeros((obs.shape[0], n)))
 
     def _control(self, obs: FloatArray, state: State | None) -> tuple[FloatArray, State | None]:
         if state is None:  # pragma: no cover - predict always passes a state for stateful agents
             raise RuntimeError("MPCAgent._control needs a state")
         e0 = obs[:, :4].copy()
         e0[:, 0] -= obs[:, 4]
-        free_force = e0 @ self._free_force.T  # (n, N), units of max_force
-        free_tilt = e0 @ self._free_tilt.T  # (n, N), rad
+        free_force = e0 @ self._free_force.T  # (n, n_w), units of max_force
+        free_tilt = e0 @ self._free_tilt.T  # (n, n_s), rad
         f_lim = self.force_limit / self.max_force
         active = (np.abs(free_force) > f_lim).any(axis=1) | (np.abs(free_tilt) > self.tilt_limit).any(axis=1)
         action = free_force[:, 0].copy()
-        z_next = np.zeros_like(state[0])
+        x_next, y_next = np.zeros_like(state[0]), np.zeros_like(state[1])
         self.rows += obs.shape[0]
+        n_w = len(self.block_starts)
         for i in np.flatnonzero(active):
-            z = self._solve(e0[i], f_lim, state[0][i])
-            if z is None:
+            solved = self._solve(free_force[i], free_tilt[i], f_lim, state[0][i], state[1][i])
+            if solved is None:
                 self.fallbacks += 1
                 action[i] = np.clip(free_force[i, 0], -f_lim, f_lim)
                 continue
-            N = 4 * self.horizon
-            action[i] = np.clip(z[N], -f_lim, f_lim)  # the solver's tolerance must not break the hard limit
-            # Shift the plan by one period for the next warm start (the last step repeats).
-            for lo, hi, width in ((0, N, 4), (N, N + self.horizon, 1), (N + self.horizon, len(z), 1)):
-                z_next[i, lo : hi - width] = z[lo + width : hi]
-                z_next[i, hi - width : hi] = z[hi - width : hi]
+            x, y = solved
+            # The solver's tolerance must not break the hard limit.
+            action[i] = np.clip(free_force[i, 0] + x[0], -f_lim, f_lim)
+            shift = np.r_[self._shift_w, n_w + self._shift_s]
+            x_next[i], y_next[i] = x[shift], y[shift]
         self.qp_rows += int(active.sum())
-        return action, (z_next,)
+        return action, (x_next, y_next)
 
-    def _solve(self, e0: FloatArray, f_lim: float, warm: FloatArray) -> Any:
-        N = self.horizon
-        first = np.zeros(4 * N)
-        first[:4] = -(self.Ad @ e0)
-        lower = np.r_[first, np.full(N, -f_lim), np.full(N, -self.tilt_limit)]
-        upper = np.r_[first, np.full(N, f_lim), np.full(N, self.tilt_limit)]
+    def _solve(
+        self, free_force: FloatArray, free_tilt: FloatArray, f_lim: float, x: FloatArray, y: FloatArray
+    ) -> tuple[FloatArray, FloatArray] | None:
+        lower = np.r_[-f_lim - free_force, -self.tilt_limit - free_tilt]
+        upper = np.r_[f_lim - free_force, self.tilt_limit - free_tilt]
         self._solver.update(l=lower, u=upper)
-        self._solver.warm_start(x=warm)
+        self._solver.warm_start(x=x, y=y)
         start = time.perf_counter()
         result = self._solver.solve(raise_error=False)
         self.solve_times.append(time.perf_counter() - start)
-        if result.info.status_val not in (1, 2):  # OSQP_SOLVED, OSQP_SOLVED_INACCURATE
+        status = result.info.status_val
+        if status not in (_SOLVED, _SOLVED_INACCURATE):
             return None
-        return np.asarray(result.x, dtype=np.float64)
+        self.inaccurate += status == _SOLVED_INACCURATE
+        return np.asarray(result.x, dtype=np.float64), np.asarray(result.y, dtype=np.float64)
 
     def as_statespace(self) -> Any:
         """The unconstrained equivalent (the LQR of Eq. 59), static and discrete at ``dt``."""

@@ -8,7 +8,7 @@ import sys
 import time
 from collections.abc import Sequence
 
-from benchmarks.mpc import MPCSolveResult, measure_mpc
+from benchmarks.mpc import MPCSolveResult, large_tilt_scenario, measure_mpc
 from benchmarks.report import Results, render, write_atomic
 from benchmarks.suite import (
     machine_info,
@@ -56,10 +56,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         vector = measure_vector()
         log("PPO and SAC")
         training = measure_training()
-    mpc: MPCSolveResult | None = None
+    mpc: tuple[MPCSolveResult, ...] = ()
     if not args.no_mpc:
-        log("MPC solve time (tilt scenario)")
-        mpc = measure_mpc("tilt", episodes=1 if args.quick else None)
+        log("MPC solve time (tilt scenario, large tilts)")
+        mpc = (measure_mpc("tilt", episodes=1 if args.quick else None), measure_mpc(large_tilt_scenario()))
     if args.no_leaderboard:
         from benchmarks.suite import LeaderboardResult
 

@@ -4,17 +4,27 @@ The MPC calls OSQP only in the rows whose predicted LQR plan would break a const
 elsewhere), so two figures matter: the time of one QP solve (mean, median, p95, max; setup
 excluded, ``time.perf_counter`` around ``solve``, as :attr:`baselines.MPCAgent.solve_times`
 records it) and the QP time amortised over every row-step the agent was asked for. The episodes
-run through the evaluator itself (:func:`eval.runner.run_scenario`), so the QPs are the board's.
+run through the evaluator itself (:func:`eval.runner.run_scenario`): the board's ``tilt`` scenario, and
+:func:`large_tilt_scenario`, the tilts past the LQR's reach where the tilt constraint shapes the recovery.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ["MPCSolveResult", "measure_mpc"]
+if TYPE_CHECKING:
+    from eval.scenario import Scenario
+
+__all__ = ["LARGE_TILTS", "MPCSolveResult", "large_tilt_scenario", "measure_mpc"]
+
+#: Initial tilts of :func:`large_tilt_scenario`, rad: past the 0.375 rad the LQR still holds (it falls backwards from 0.38).
+LARGE_TILTS: tuple[float, ...] = (-0.40, -0.38, 0.38, 0.40)
+#: Seed of :func:`large_tilt_scenario`'s episodes (no noise: the seed fixes nothing else), outside the board's.
+LARGE_TILT_SEED = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -32,7 +42,11 @@ class MPCSolveResult:
     qps : int
         Row-steps that needed a QP (a constraint would bind); ``len(solve_ms)`` solves were timed.
     fallbacks : int
-        Solves that did not reach OSQP's "solved" and used the clipped LQR force instead.
+        Solves that reached neither "solved" nor "solved inaccurate" and used the clipped LQR force instead.
+    inaccurate : int
+        Solves that ended "solved inaccurate" (used).
+    falls : int
+        Episodes that ended in a fall.
     solve_ms : tuple of float
         Every solve's time, ms, in call order.
     wall_s : float
@@ -44,6 +58,8 @@ class MPCSolveResult:
     rows: int
     qps: int
     fallbacks: int
+    inaccurate: int
+    falls: int
     solve_ms: tuple[float, ...]
     wall_s: float
 
@@ -62,22 +78,43 @@ class MPCSolveResult:
         }
 
 
-def measure_mpc(scenario: str = "tilt", episodes: int | None = None) -> MPCSolveResult:
-    """Run :class:`baselines.MPCAgent` on the evaluator scenario ``scenario`` and collect its solve times.
+def large_tilt_scenario() -> Scenario:
+    """Hold ``r = 0`` from each of :data:`LARGE_TILTS` at the nominal 100 kg rider, one episode per tilt, 10 s."""
+    from eval.scenario import NOMINAL_MASS, EpisodeSpec, Scenario
+    from segway_env import StepReference
+
+    episodes = tuple(
+        EpisodeSpec(
+            seed=LARGE_TILT_SEED,
+            rider_mass=NOMINAL_MASS,
+            reference=StepReference(0.0),
+            condition=f"θ0={th:g} rad",
+            initial_state=(0.0, 0.0, th, 0.0),
+        )
+        for th in LARGE_TILTS
+    )
+    return Scenario(
+        "large-tilt", 1, "hold r = 0 from ±0.38, ±0.40 rad (the MPC benchmark's, not the board's)", episodes
+    )
+
+
+def measure_mpc(scenario: str | Scenario = "tilt", episodes: int | None = None) -> MPCSolveResult:
+    """Run :class:`baselines.MPCAgent` on an evaluator scenario and collect its solve times.
 
     Parameters
     ----------
-    scenario : str
-        A registered scenario name (:data:`eval.scenarios.SCENARIO_NAMES`); ``tilt`` (large initial
-        tilts, where the force limit binds) is where the MPC solves QPs on the board.
+    scenario : str or Scenario
+        A registered scenario name (:data:`eval.scenarios.SCENARIO_NAMES`; ``tilt``, large initial
+        tilts where the force limit binds, is where the MPC solves QPs on the board) or a scenario
+        such as :func:`large_tilt_scenario`.
     episodes : int, optional
-        Seeds per condition instead of the scenario's default (a smoke run); must be >= 1.
+        Seeds per condition instead of the registered scenario's default (a smoke run); must be >= 1.
     """
     from baselines import MPCAgent
     from eval.runner import run_scenario
     from eval.scenarios import get_scenario, scenario_with_episodes
 
-    spec = get_scenario(scenario)
+    spec = get_scenario(scenario) if isinstance(scenario, str) else scenario
     if episodes is not None:
         spec = scenario_with_episodes(spec, episodes)
     agent = MPCAgent()
@@ -90,6 +127,8 @@ def measure_mpc(scenario: str = "tilt", episodes: int | None = None) -> MPCSolve
         rows=agent.rows,
         qps=agent.qp_rows,
         fallbacks=agent.fallbacks,
+        inaccurate=agent.inaccurate,
+        falls=sum(bool(e.metrics["fell"]) for e in run.episodes),
         solve_ms=tuple(1e3 * t for t in agent.solve_times),
         wall_s=wall,
     )

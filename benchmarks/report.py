@@ -41,7 +41,7 @@ class Results:
     leaderboard: LeaderboardResult
     command: str
     wall_s: float
-    mpc: MPCSolveResult | None = None
+    mpc: tuple[MPCSolveResult, ...] = ()
 
 
 def _fmt_rate(value: float | None) -> str:
@@ -184,29 +184,37 @@ def render(res: Results) -> str:
     return "\n".join(lines)
 
 
-def _mpc_lines(mpc: MPCSolveResult | None) -> list[str]:
-    """The MPC solve-time table (:mod:`benchmarks.mpc`), or a line saying it was not measured."""
-    if mpc is None:
+def _mpc_lines(results: tuple[MPCSolveResult, ...]) -> list[str]:
+    """The MPC solve-time table (:mod:`benchmarks.mpc`), one row per scenario, or a line saying it was not measured."""
+    if not results:
         return ["## MPC solve time", "", "Not measured in this run (`--no-mpc`).", ""]
-    s = mpc.summary()
 
     def ms(v: float) -> str:
         return "n/a" if v != v else f"{v:.2f}"  # NaN: no QP was solved
 
-    return [
-        f"## MPC solve time: `MPCAgent` on the `{mpc.scenario}` scenario (evaluator episodes)",
+    lines = [
+        "## MPC solve time: `MPCAgent` on evaluator episodes",
         "",
-        "| episodes | row-steps | QPs solved | fallbacks | mean ms / solve | median | p95 | max "
-        "| QP ms per row-step (amortised) | scenario wall time |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-        f"| {mpc.episodes} | {mpc.rows} | {mpc.qps} | {mpc.fallbacks} | {ms(s['mean'])} | {ms(s['median'])} "
-        f"| {ms(s['p95'])} | {ms(s['max'])} | {s['per_row']:.4f} | {mpc.wall_s:.1f} s |",
+        "| scenario | episodes | falls | row-steps | QPs solved | fallbacks | inaccurate | mean ms / solve | median "
+        "| p95 | max | QP ms per row-step (amortised) | scenario wall time |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for mpc in results:
+        s = mpc.summary()
+        lines.append(
+            f"| `{mpc.scenario}` | {mpc.episodes} | {mpc.falls} | {mpc.rows} | {mpc.qps} | {mpc.fallbacks} "
+            f"| {mpc.inaccurate} | {ms(s['mean'])} | {ms(s['median'])} | {ms(s['p95'])} | {ms(s['max'])} "
+            f"| {s['per_row']:.4f} | {mpc.wall_s:.1f} s |"
+        )
+    lines += [
         "",
         "One OSQP `solve` per row whose predicted LQR plan would break a constraint, timed with "
-        "`time.perf_counter` (setup excluded); every other row-step is the LQR's matrix product. The issue's "
-        "aim is <= 2 ms per solve.",
+        "`time.perf_counter` (setup excluded); every other row-step is the LQR's matrix product. `large-tilt` "
+        "holds r = 0 from ±0.38 and ±0.40 rad (100 kg), past the tilt from which the LQR falls backwards; it is "
+        "the benchmark's, not a board scenario. A fallback (the clipped LQR force) is a solve that failed.",
         "",
     ]
+    return lines
 
 
 def write_atomic(path: str | os.PathLike[str], text: str) -> None:

@@ -7,6 +7,16 @@ import numpy as np
 import pytest
 
 from baselines import LQRAgent, MPCAgent, rollout
+from segway_env import StepReference
+
+
+def _hold_from(agent: MPCAgent | LQRAgent, tilt: float, steps: int = 1000) -> tuple[bool, float]:
+    """Hold ``r = 0`` from an initial tilt (100 kg rider, no noise): whether the rider fell, and the largest |θ|."""
+    env = gym.make("Segway-v0", rider_mass_range=None)
+    options = {"reference": StepReference(0.0), "initial_state": [0.0, 0.0, tilt, 0.0]}
+    ep = rollout(agent, env, seed=0, options=options, steps=steps)
+    assert np.abs(ep.actions).max() <= 1.0 + 1e-9
+    return ep.fell, float(np.abs(ep.states[:, 2]).max())
 
 
 def test_mpc_is_the_lqr_where_no_constraint_is_active() -> None:
@@ -17,35 +27,71 @@ def test_mpc_is_the_lqr_where_no_constraint_is_active() -> None:
     a_lqr, _ = lqr.predict(obs)
     np.testing.assert_allclose(a_mpc, a_lqr, rtol=1e-12, atol=1e-12)
     assert mpc.qp_rows == 0 and mpc.solve_times == []  # the shortcut: no QP was needed
-    assert state is not None and state[0].shape == (64, 6 * mpc.horizon)
+    n = len(mpc.block_starts) + len(mpc.tilt_samples)
+    assert state is not None and [s.shape for s in state] == [(64, n), (64, n)]
     # The terminal cost is the DARE solution, so the unconstrained plan is the LQR's.
     np.testing.assert_allclose(mpc.P, mpc.Ad.T @ mpc.P @ mpc.Ad - mpc.Ad.T @ mpc.P @ mpc.Bd @ mpc.K + mpc.Q, atol=1e-8)
 
 
+def test_mpc_blocks_its_moves_over_the_horizon() -> None:
+    mpc = MPCAgent(horizon=150, block=10)
+    assert mpc.block_starts == (0, *range(1, 150, 10)) and mpc.tilt_samples == (*range(1, 150, 10), 150)
+    # The force rows are lower triangular with a unit diagonal: each block's first force is its own move
+    # plus the feedback on earlier moves, which is why the hard force limit is always feasible.
+    n_w = len(mpc.block_starts)
+    force_rows = mpc._constraints.toarray()[:n_w, :n_w]
+    np.testing.assert_allclose(np.diag(force_rows), 1.0)
+    np.testing.assert_allclose(np.triu(force_rows, 1), 0.0, atol=1e-15)
+
+
 def test_mpc_keeps_the_force_limit_and_solves_by_qp_where_it_binds() -> None:
     mpc = MPCAgent(force_limit=175.0)
-    obs = np.array([[0.0, 0.0, 0.3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.001, 0.0, 0.0, 0.0]])
+    obs = np.array([[0.0, 0.0, 0.1, 0.0, 0.0, 0.0], [0.0, 0.0, 0.001, 0.0, 0.0, 0.0]])
     action, _ = mpc.predict(obs)
     assert abs(float(action[0, 0])) == pytest.approx(175.0 / 500.0, rel=1e-6)  # LQR asks for more
     assert float(action[1, 0]) == pytest.approx(float(LQRAgent().predict(obs[1])[0][0]), rel=1e-12)
     assert mpc.qp_rows == 1 and len(mpc.solve_times) == 1 and mpc.fallbacks == 0
 
 
-def test_mpc_recovers_a_large_tilt_within_its_limits() -> None:
-    """From 0.35 rad the LQR saturates the actuator; the MPC plans within it and keeps the rider up."""
-    env = gym.make("Segway-v0", rider_mass_range=None)
+@pytest.mark.parametrize("tilt", [0.38, -0.40])
+def test_mpc_keeps_the_rider_from_a_tilt_the_lqr_drops(tilt: float) -> None:
+    """From 0.38 rad the saturated LQR overshoots and falls backwards; the MPC's tilt constraint brakes in time."""
+    assert _hold_from(LQRAgent(), tilt, steps=300)[0]
     mpc = MPCAgent()
-    ep = rollout(mpc, env, seed=0, options={"reference": "step", "initial_state": [0.0, 0.0, 0.35, 0.0]}, steps=500)
-    assert not ep.fell
-    assert np.abs(ep.actions).max() <= 1.0 + 1e-9
-    assert mpc.qp_rows > 0 and mpc.fallbacks == 0
-    # A QP with 300 variables, warm started: milliseconds, not seconds (measured ~2 ms under load).
+    fell, worst = _hold_from(mpc, tilt)
+    assert not fell and worst < 0.5
+    assert mpc.qp_rows > 0 and mpc.fallbacks == 0 and len(mpc.solve_times) == mpc.qp_rows
+    # A QP of 16 moves and 16 slacks, warm started: milliseconds, not seconds.
     assert float(np.median(mpc.solve_times)) < 0.05
+
+
+def test_mpc_counts_a_fallback_and_uses_the_clipped_lqr() -> None:
+    mpc = MPCAgent(max_iter=1)  # OSQP cannot converge in one iteration
+    obs = np.array([0.0, 0.0, 0.38, 0.0, 0.0, 0.0])
+    action, _ = mpc.predict(obs)
+    assert mpc.fallbacks == 1 and mpc.qp_rows == 1
+    assert float(action[0]) == pytest.approx(1.0)  # the LQR asks for more than the limit
+    mpc.reset_stats()
+    assert (mpc.fallbacks, mpc.qp_rows, mpc.rows, mpc.solve_times) == (0, 0, 0, [])
+
+
+def test_mpc_warm_start_is_per_row_and_reset_at_episode_start() -> None:
+    mpc = MPCAgent()
+    obs = np.array([[0.0, 0.0, 0.38, 0.0, 0.0, 0.0], [0.0, 0.0, 0.01, 0.0, 0.0, 0.0]])
+    _, state = mpc.predict(obs)
+    assert state is not None
+    assert np.any(state[0][0] != 0.0) and np.all(state[0][1] == 0.0)  # only the QP row keeps a plan
+    _, state = mpc.predict(obs[[1, 1]], state, episode_start=np.array([True, False]))
+    assert state is not None and np.all(state[0] == 0.0)
 
 
 def test_mpc_refuses_bad_options() -> None:
     with pytest.raises(ValueError, match="horizon must be an integer >= 1"):
         MPCAgent(horizon=0)
+    with pytest.raises(ValueError, match="block must be an integer >= 1"):
+        MPCAgent(block=0)
+    with pytest.raises(ValueError, match="max_iter must be an integer >= 1"):
+        MPCAgent(max_iter=0)
     with pytest.raises(ValueError, match="tilt_limit must be finite and > 0"):
         MPCAgent(tilt_limit=-0.1)
     with pytest.raises(ValueError, match="force_limit must be finite and > 0"):

@@ -85,7 +85,9 @@ def test_quick_run_writes_the_report_with_ratios(tmp_path: Path, capsys: pytest.
         "compile (empty cache): ",
         "numba threads: 1 and all",
         "## Targets",
-        "## MPC solve time: `MPCAgent` on the `tilt v",
+        "## MPC solve time: `MPCAgent` on evaluator episodes",
+        "| `tilt v",
+        "| `large-tilt v1` | 4 | 0 |",
         "QPs solved",
     ):
         assert needle in text
@@ -104,8 +106,17 @@ def test_mpc_solve_time_measurement_counts_every_solve() -> None:
     s = res.summary()
     assert 0.0 < s["median"] <= s["p95"] <= s["max"] and s["mean"] <= s["max"]
     assert s["per_row"] == pytest.approx(sum(res.solve_ms) / res.rows)
-    table = "\n".join(_mpc_lines(res))
-    assert f"| 6 | 6000 | {res.qps} | 0 |" in table and "QPs solved" in table
+    table = "\n".join(_mpc_lines((res,)))
+    assert f"| `{res.scenario}` | 6 | 0 | 6000 | {res.qps} | 0 | {res.inaccurate} |" in table and "QPs solved" in table
+
+
+def test_mpc_measurement_on_large_tilts_keeps_every_rider() -> None:
+    """Past the tilt from which the LQR falls backwards: every rider kept, no solve fell back."""
+    from benchmarks.mpc import LARGE_TILTS, large_tilt_scenario, measure_mpc
+
+    res = measure_mpc(large_tilt_scenario())
+    assert res.episodes == len(LARGE_TILTS) and res.falls == 0 and res.fallbacks == 0
+    assert res.rows == len(LARGE_TILTS) * 1000 and len(res.solve_ms) == res.qps > 0
 
 
 def test_mpc_measurement_without_a_binding_constraint_reports_no_solve() -> None:
@@ -116,5 +127,5 @@ def test_mpc_measurement_without_a_binding_constraint_reports_no_solve() -> None
     assert res.qps == 0 and res.solve_ms == () and res.rows == 1000
     s = res.summary()
     assert s["per_row"] == 0.0 and all(np.isnan(s[k]) for k in ("mean", "median", "p95", "max"))
-    assert "| n/a | n/a | n/a | n/a | 0.0000 |" in "\n".join(_mpc_lines(res))
-    assert "Not measured" in "\n".join(_mpc_lines(None))
+    assert "| n/a | n/a | n/a | n/a | 0.0000 |" in "\n".join(_mpc_lines((res,)))
+    assert "Not measured" in "\n".join(_mpc_lines(()))
