@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from baselines._common import MEASURED_OBS_NAMES, STATE_OBS_NAMES
 from baselines.linear import closed_loop, linear_plant
-from baselines.lqr import LQRAgent, LQRFeedForwardAgent
+from baselines.lqr import LQRAgent, LQRFeedForwardAgent, OracleLQRAgent
 from baselines.mpc import MPCAgent
 from baselines.mrac import MRACAgent
 from baselines.observer import ObserverLQRAgent
@@ -37,6 +37,7 @@ __all__ = [
     "MPCAgent",
     "MRACAgent",
     "ObserverLQRAgent",
+    "OracleLQRAgent",
     "PIDAgent",
     "closed_loop",
     "linear_plant",

@@ -2,11 +2,14 @@ r"""Discrete LQR state feedback with the paper's reference precompensator (§4.2
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
+from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import control
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from baselines._common import (
     DEFAULT_MAX_FORCE,
@@ -22,7 +25,9 @@ from baselines._common import (
 )
 from segway_env import DT, CostWeights, SegwayParams
 
-__all__ = ["LQRAgent", "LQRFeedForwardAgent", "error_map"]
+IntArray = NDArray[np.int64]
+
+__all__ = ["LQRAgent", "LQRFeedForwardAgent", "OracleLQRAgent", "error_map"]
 
 
 def error_map() -> FloatArray:
@@ -188,3 +193,65 @@ class LQRFeedForwardAgent(LQRAgent):
 
     def _observation_gain(self) -> FloatArray:
         return np.asarray(-(self.K @ error_map()))
+
+
+class OracleLQRAgent(ClassicalAgent):
+    r"""An LQR designed for the rider's **true** mass, switched when it changes: the ceiling of gain scheduling.
+
+    Not an agent anyone could deploy (it is told the mass, which no observation carries): it bounds
+    what adapting to the rider could buy the nominal :class:`LQRAgent`. From ``schedule[i][0]``
+    s on (counted in control periods from the episode start) it applies :class:`LQRAgent` designed
+    with ``params`` at rider mass ``schedule[i][1]`` (the same weights, Eq. 59 law), so the
+    adaptation gain of :mod:`eval.adaptation` has its ceiling ``J(lqr) / J(oracle)`` beside it.
+
+    Parameters
+    ----------
+    schedule : sequence of (float, float)
+        ``(time s, rider mass kg)`` pairs, times increasing from 0.
+    params, max_force, dt, weights
+        As :class:`LQRAgent`; ``params.m`` is replaced by each scheduled mass.
+    """
+
+    env_id: ClassVar[str] = "Segway-v0"
+    name: ClassVar[str] = "LQR-oracle"
+    obs_names: ClassVar[tuple[str, ...]] = STATE_OBS_NAMES
+
+    def __init__(
+        self,
+        schedule: Sequence[tuple[float, float]],
+        *,
+        params: SegwayParams | None = None,
+        max_force: float = DEFAULT_MAX_FORCE,
+        dt: float = DT,
+        weights: CostWeights | None = None,
+    ) -> None:
+        super().__init__(max_force=max_force, dt=dt)
+        times = [float(t) for t, _ in schedule]
+        if not times or times[0] != 0.0 or any(b <= a for a, b in itertools.pairwise(times)):
+            raise ValueError(
+                f"schedule must be (time s, rider mass kg) pairs with times increasing from 0, got {list(schedule)!r}; "
+                "e.g. [(0.0, 100.0), (5.0, 140.0)]"
+            )
+        base = check_params(params)
+        #: First control period of each scheduled design.
+        self.starts: IntArray = np.rint(np.asarray(times) / self.dt).astype(np.int64)
+        #: The designs, one :class:`LQRAgent` per scheduled mass.
+        self.designs = tuple(
+            LQRAgent(params=dataclasses.replace(base, m=float(m)), max_force=max_force, dt=dt, weights=weights)
+            for _, m in schedule
+        )
+        self._gains: FloatArray = np.vstack([d._gain for d in self.designs])  # (len(schedule), 6)
+
+    def _initial_state(self, obs: FloatArray) -> State | None:
+        return (np.zeros(obs.shape[0]),)
+
+    def _control(self, obs: FloatArray, state: State | None) -> tuple[FloatArray, State | None]:
+        if state is None:  # pragma: no cover - predict always passes a state for stateful agents
+            raise RuntimeError("OracleLQRAgent._control needs a state")
+        period = state[0]
+        which = np.searchsorted(self.starts, period, side="right") - 1
+        return np.einsum("ni,ni->n", obs, self._gains[which]), (period + 1.0,)
+
+    def as_statespace(self) -> Any:
+        """The first scheduled design's static controller (the design of the episode start)."""
+        return self.designs[0].as_statespace()

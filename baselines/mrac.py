@@ -26,7 +26,14 @@ from baselines.lqr import LQRAgent
 from segway_env import DT, CostWeights, SegwayParams
 from segway_env.dynamics import linearize
 
-__all__ = ["DEFAULT_CHANNEL_SCALE", "DEFAULT_GAMMA", "MODIFICATIONS", "TABLE2_RATE", "MRACAgent"]
+__all__ = [
+    "DEFAULT_CHANNEL_SCALE",
+    "DEFAULT_GAMMA",
+    "DEFAULT_SATURATION_THRESHOLD",
+    "MODIFICATIONS",
+    "TABLE2_RATE",
+    "MRACAgent",
+]
 
 #: Robustness modifications of the update laws :class:`MRACAgent` offers.
 MODIFICATIONS = ("none", "sigma", "projection", "both")
@@ -39,6 +46,8 @@ DEFAULT_CHANNEL_SCALE = (1.0, 1.0, 0.1, 0.5, 1.0)
 DEFAULT_DEAD_ZONE = 0.003
 #: The paper's learning rate (Table 2), in its units (force in N, state in SI, ``Q_L = I``).
 TABLE2_RATE = 5e3
+#: Default force shortfall, N, above which :class:`MRACAgent` takes the actuator for saturated (see "Actuator saturation").
+DEFAULT_SATURATION_THRESHOLD = 100.0
 
 
 def _sigmoid(z: FloatArray) -> FloatArray:
@@ -121,15 +130,27 @@ class MRACAgent(ClassicalAgent):
     the 40 ms ``delay``: there the nominal rider has only unmodelled dynamics, and the faster the
     adaptation the more it chases them (``delay`` ``J`` ratio frozen / adaptive 0.958 at ``γ = 1``,
     0.916 at 1.5, 0.23 at 3, 0.085 at 10, 8 seeds), while the step gains grow only from 1.079 to
-    1.104 at 160 kg between ``γ = 1`` and 10. On ``rough-terrain`` the adaptation keeps up the
+    1.104 at 160 kg between ``γ = 1`` and 10 (these ``delay`` figures are without the shortfall
+    estimate below, ``saturation_threshold=None``: the estimate also reads the delayed force as a
+    shortfall wherever it lags the force asked for by more than the threshold, and does not adapt there). On ``rough-terrain`` the adaptation keeps up the
     rider the frozen twin drops (seed 17 of 32) and costs about 1.7× less.
 
-    Actuator saturation (option ``force_limit``)
-    --------------------------------------------
+    Actuator saturation (pseudo-control hedging and an adaptation freeze)
+    --------------------------------------------------------------------
     The reference model is *hedged* (pseudo-control hedging, Johnson & Calise 2000): it is
-    advanced with the force shortfall ``clip(u) − u`` as an extra input through ``B_d``, so
-    saturation does not show up in ``e``. The clip is at ``max_force`` unless the agent is told
-    a lower actuator limit ``force_limit`` N.
+    advanced with the force shortfall (the force the actuator gave minus the force asked for) as
+    an extra input through ``B_d``, so saturation does not show up in ``e``; and the adaptive laws
+    are frozen (gradient and neural update 0, the σ-leakage kept) in every period with a
+    shortfall, so the gains never adapt on an error the actuator made. The shortfall is known where the agent is told the limit (``force_limit`` N; ``max_force``
+    by default, the env's own clip). Where it is not told (no agent is told the 175 N of the
+    ``saturation`` scenario) it is **estimated from the state response**: the one-period residual of
+    the nominal model, :math:`s_k - A_d s_{k-1} - B_d F_{k-1}`, read along ``B_d`` by least squares,
+    counts as a shortfall of the period ``k − 1`` when it exceeds ``saturation_threshold`` N and
+    opposes the force asked for (a limit takes force away, it never adds any); the reference model
+    is then corrected by ``B_d`` times it, one period late, and the laws do not adapt at ``k``. A
+    rider mass off the design or a push also leaves a residual along ``B_d``; the threshold keeps
+    those below the gate, and a wrongly gated period only slows the adaptation (the control law
+    never uses the reference model), i.e. moves the agent towards its frozen twin.
 
     Linear view
     -----------
@@ -163,6 +184,9 @@ class MRACAgent(ClassicalAgent):
         Width, learning rate and seed of the optional neural element of Eq. 45 (0: left out).
     force_limit : float, optional
         Actuator limit the reference model is hedged against, N (default ``max_force``).
+    saturation_threshold : float or None
+        Estimated force shortfall, N, from which a period counts as saturated (default 100;
+        ``None``: no estimate, only the known ``force_limit`` is hedged).
     """
 
     env_id: ClassVar[str] = "Segway-v0"
@@ -190,6 +214,7 @@ class MRACAgent(ClassicalAgent):
         gamma_w: float = 5e4,
         seed: int = 0,
         force_limit: float | None = None,
+        saturation_threshold: float | None = DEFAULT_SATURATION_THRESHOLD,
     ) -> None:
         super().__init__(max_force=max_force, dt=dt)
         self.lqr = LQRAgent(params=params, max_force=max_force, dt=dt, weights=weights)
@@ -234,6 +259,12 @@ class MRACAgent(ClassicalAgent):
 
         #: Actuator limit the reference model is hedged against, N (``max_force`` unless told a lower one).
         self.force_limit = check_force_limit(force_limit, self.max_force)
+        #: Estimated force shortfall above which the actuator counts as saturated, N (``None``: never estimated).
+        self.saturation_threshold = (
+            None
+            if saturation_threshold is None
+            else check_positive("saturation_threshold", saturation_threshold, "N (or None to switch it off)")
+        )
         self.A, self.B = linearize(self.params)
         #: Baseline gain, :class:`LQRAgent`'s ``dlqr`` gain, N per unit of ``[m, m/s, rad, rad/s]``, shape (1, 4).
         self.K: FloatArray = self.lqr.K
@@ -241,6 +272,9 @@ class MRACAgent(ClassicalAgent):
         self._Amd: FloatArray = Ad - Bd @ self.K
         self._Bmd: FloatArray = (Bd * self.lqr.K_r)[:, 0]
         self._Bhd: FloatArray = Bd[:, 0]
+        self._Ad: FloatArray = Ad
+        #: Least-squares readout of a force from a one-period state residual along ``B_d``, N per state unit.
+        self._force_readout: FloatArray = self._Bhd / float(self._Bhd @ self._Bhd)
         #: Reference-model poles, eig(Ad − Bd K) (z-plane): :class:`LQRAgent`'s closed loop.
         self.poles: NDArray[np.complex128] = np.asarray(np.linalg.eigvals(self._Amd), dtype=np.complex128)
         require_stable("MRACAgent (reference model Ad − Bd K)", self.poles, discrete=True)
@@ -297,7 +331,25 @@ class MRACAgent(ClassicalAgent):
             np.tile(self.kx0, (n, 1)),
             np.full((n, 1), self.kr0),
             np.zeros((n, self.hidden_units)),
+            # Last observed state and the force asked for then (NaN: no period observed yet).
+            obs[:, :4].copy(),
+            np.full((n, 1), np.nan),
         )
+
+    def _shortfall(self, s: FloatArray, s_prev: FloatArray, f_prev: FloatArray) -> FloatArray:
+        """Estimated force the actuator did not give over the last period, N, (n,): 0 where it is not saturated.
+
+        The one-period residual of the nominal model, ``s_k − A_d s_{k−1} − B_d F_{k−1}``, read along
+        ``B_d`` (least squares); kept where it exceeds :attr:`saturation_threshold` and opposes the
+        force asked for (a limit takes force away; it never adds any), zero elsewhere.
+        """
+        if self.saturation_threshold is None:
+            return np.zeros(s.shape[0])
+        asked = np.nan_to_num(f_prev[:, 0])
+        residual = s - s_prev @ self._Ad.T - asked[:, None] * self._Bhd[None, :]
+        missing = residual @ self._force_readout
+        saturated = np.isfinite(f_prev[:, 0]) & (np.abs(missing) > self.saturation_threshold) & (missing * asked < 0.0)
+        return np.asarray(np.where(saturated, missing, 0.0))
 
     def _project(self, value: FloatArray, center: FloatArray, size: FloatArray) -> FloatArray:
         """Per-gain projection onto ``|θ̂_i − θ̂_i(0)| ≤ projection_radius · max(|θ̂_i(0)|, 1)``."""
@@ -307,10 +359,15 @@ class MRACAgent(ClassicalAgent):
     def _control(self, obs: FloatArray, state: State | None) -> tuple[FloatArray, State | None]:
         if state is None:  # pragma: no cover - predict always passes a state for stateful agents
             raise RuntimeError("MRACAgent._control needs a state")
-        s_m, kx, kr, w = state
+        s_m, kx, kr, w, s_prev, f_prev = state
         s, r = obs[:, :4], obs[:, 4:5]
+        # Hedging with the estimated actuator output, one period late: the reference model is given the
+        # force the plant did not get, and the laws do not adapt on a period the actuator was saturated.
+        missing = self._shortfall(s, s_prev, f_prev)
+        s_m = s_m + missing[:, None] * self._Bhd[None, :]
+        adapt = (missing == 0.0).astype(np.float64)
         e = s - s_m
-        ePB = e @ self._PB  # (n,)
+        ePB = e @ self._PB * adapt  # (n,)
         # Dead zone on the Lyapunov-weighted error, continuous at its edge.
         if self.dead_zone > 0.0:
             size = np.sqrt(np.einsum("ni,ij,nj->n", e, self.lyapunov_Q, e))
@@ -338,7 +395,8 @@ class MRACAgent(ClassicalAgent):
         # Pseudo-control hedging: the reference model is told the force the actuator could not give.
         shortfall = np.clip(force, -self.force_limit, self.force_limit) - force
         s_m_next = s_m_next + shortfall[:, None] * self._Bhd[None, :]
-        return force / self.max_force, (s_m_next, kx, kr, w)
+        asked = np.clip(force, -self.force_limit, self.force_limit)[:, None]  # a known limit is hedged above
+        return force / self.max_force, (s_m_next, kx, kr, w, s.copy(), asked)
 
     def as_statespace(self) -> Any:
         """The controller frozen at its initial gains: static, continuous, ``a = (−K s + K_1 r) / max_force``."""

@@ -97,7 +97,10 @@ def test_delay_costs_little_at_the_default_rate() -> None:
         return float(np.mean([ep.metrics["J"] for ep in f.episodes]) / np.mean([ep.metrics["J"] for ep in a.episodes]))
 
     assert ratio(MRACAgent()) > 0.93
-    assert ratio(MRACAgent(gamma=10.0)) < 0.3
+    unhedged = ratio(MRACAgent(gamma=10.0, saturation_threshold=None))
+    assert unhedged < 0.3
+    # The shortfall estimate reads the delayed force as a shortfall at each fast change and does not adapt there.
+    assert ratio(MRACAgent(gamma=10.0)) > unhedged
 
 
 @pytest.mark.slow

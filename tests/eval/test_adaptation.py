@@ -45,3 +45,38 @@ def test_agents_without_a_frozen_twin_have_no_gain() -> None:
     assert adaptation_gain(LQRAgent(), {}) is None
     assert adaptation_gain(MRACAgent(), {"step": "n/a: not run"}) is None
     assert adaptation_markdown([{"agent": "lqr"}]) == []
+
+
+def test_oracle_is_the_lqr_of_the_true_mass_switched_at_the_mass_step() -> None:
+    from baselines import OracleLQRAgent
+    from eval.adaptation import oracle_schedule
+    from segway_env import SegwayParams
+
+    rng = np.random.default_rng(2)
+    obs = rng.normal(0.0, 0.2, size=(4, 6))
+    nominal = OracleLQRAgent([(0.0, 100.0)])
+    np.testing.assert_allclose(nominal.predict(obs)[0], LQRAgent().predict(obs)[0], rtol=1e-12)
+    oracle = OracleLQRAgent([(0.0, 100.0), (0.05, 140.0)])  # switches after 5 periods
+    heavy = LQRAgent(params=SegwayParams(m=140.0))
+    state = None
+    for k in range(7):
+        action, state = oracle.predict(obs, state)
+        expected = (LQRAgent() if k < 5 else heavy).predict(obs)[0]
+        np.testing.assert_allclose(action, expected, rtol=1e-12)
+    spec = next(e for e in get_scenario("mass-step").episodes if "on" in e.condition)
+    assert oracle_schedule(spec) == [(0.0, 100.0), (5.0, 140.0)]
+    with pytest.raises(ValueError, match="times increasing from 0"):
+        OracleLQRAgent([(1.0, 100.0)])
+
+
+def test_the_oracle_ceiling_is_reported_beside_the_gain() -> None:
+    agent = MRACAgent()
+    scenario = scenario_with_episodes(get_scenario("mass-sweep"), 1)
+    gain = adaptation_gain(agent, {"mass-sweep": run_scenario(agent, scenario)})
+    assert gain is not None and gain["oracle_summary"] is not None
+    conds = {c["condition"]: c for c in gain["conditions"]}
+    nominal = conds["step m=100 kg"]
+    assert nominal["J_oracle"] == pytest.approx(nominal["J_frozen"], rel=1e-9)  # the nominal oracle is the LQR
+    assert conds["step m=160 kg"]["oracle_gain"] > 1.0  # the heavy rider's own LQR does better on the step
+    lines = adaptation_markdown([{"agent": "mrac", "adaptation": gain}])
+    assert any("oracle gain" in line for line in lines)
