@@ -149,6 +149,9 @@ class ObserverLQRAgent(ClassicalAgent):
         Subtract the estimate ``d̂`` from the force (needs ``slope_noise_std > 0``).
     force_limit : float, optional
         Actuator saturation the agent knows about, N; the filter's input is clipped to it.
+    feed_forward : bool
+        Feed ``ṙ`` forward as :class:`LQRFeedForwardAgent` does: the gain acts on the estimated
+        tracking error ``[x̂ − r, ẋ̂ − ṙ, θ̂, θ̇̂]`` (the ``kalman-lqr-ff`` row).
     """
 
     env_id: ClassVar[str] = "SegwayMeasured-v0"
@@ -168,6 +171,7 @@ class ObserverLQRAgent(ClassicalAgent):
         slope_noise_std: float = 100.0,
         compensate: bool = False,
         force_limit: float | None = None,
+        feed_forward: bool = False,
     ) -> None:
         super().__init__(max_force=max_force, dt=dt)
         self.lqr = LQRAgent(params=params, max_force=max_force, dt=dt, weights=weights)
@@ -192,6 +196,9 @@ class ObserverLQRAgent(ClassicalAgent):
                 "pass slope_noise_std > 0 or compensate=False"
             )
         self.compensate = compensate
+        if not isinstance(feed_forward, bool):
+            raise TypeError(f"feed_forward must be a bool, got {feed_forward!r} ({type(feed_forward).__name__})")
+        self.feed_forward = feed_forward
         self.force_limit = (
             None if force_limit is None else min(check_positive("force_limit", force_limit, "N"), self.max_force)
         )
@@ -232,9 +239,12 @@ class ObserverLQRAgent(ClassicalAgent):
         self.Kf[:, :4] = self.K
         if n == 5 and compensate:
             self.Kf[0, 4] = 1.0
-        # Eq. 59 as in LQRAgent: the reference enters as K_r r (= K_1 r), r_dot is not used.
+        # Eq. 59 as in LQRAgent: the reference enters as K_r r (= K_1 r); with the feed-forward, as in
+        # LQRFeedForwardAgent, the gain acts on ẋ − ṙ too.
         self._ref_map = np.zeros((n, 2))
         self._ref_map[0, 0] = self.lqr.K_r / self.K[0, 0]
+        if feed_forward:
+            self._ref_map[1, 1] = 1.0
         self.last_estimate: FloatArray = np.zeros((0, 4))
         #: The a-posteriori estimate of ``d`` (N) of the last call, one per row; zeros without ``d``.
         self.last_disturbance: FloatArray = np.zeros(0)

@@ -48,6 +48,7 @@ DEFAULT_AGENTS: tuple[str, ...] = (
     "mpc",
     "kalman-lqr",
     "kalman-lqr-white",
+    "kalman-lqr-ff",
     "mrac",
     "pid",
     "balance-only",

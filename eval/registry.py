@@ -8,7 +8,7 @@ evaluator also reads, when present, ``name``, ``env_id`` (``"Segway-v0"`` or
 action, for the frequency analysis).
 
 Registered names: the classical agents of :mod:`baselines` (``lqr``, ``lqr-ff``, ``mpc``,
-``kalman-lqr``, ``mrac``, ``pid``), the sanity probes of :mod:`baselines.sanity` (``balance-only``, ``zero-force``: they
+``kalman-lqr``, ``kalman-lqr-white``, ``kalman-lqr-ff``, ``mrac``, ``pid``), the sanity probes of :mod:`baselines.sanity` (``balance-only``, ``zero-force``: they
 must score low, see :data:`SANITY_AGENTS`), then every entry shipped in the zoo (``agents/zoo/<name>/``, loaded with
 :func:`agents.zoo.load_zoo_agent`), then the ``segway_gym.agents`` entry-point group (each entry
 point loads a zero-argument factory); :func:`register_agent` adds more at run time.
@@ -85,14 +85,20 @@ def _baseline(class_name: str, module_name: str = "baselines", **kwargs: Any) ->
     return factory
 
 
+#: The white-noise model of ``kalman-lqr-white`` and ``kalman-lqr-ff``: std of the cart force and the push, N per sample.
+_WHITE_NOISE: dict[str, float] = {"process_noise_std": 25.0, "push_noise_std": 50.0, "slope_noise_std": 0.0}
+
 _REGISTRY: dict[str, AgentFactory] = {
     "lqr": _baseline("LQRAgent"),
     "lqr-ff": _baseline("LQRFeedForwardAgent"),
     "mpc": _baseline("MPCAgent"),
     "kalman-lqr": _baseline("ObserverLQRAgent"),
     # The filter without the terrain-force state (white cart-force and push noise only): cheaper on the
-    # default scenarios, falls more often on rough-terrain; on the board so the trade-off is visible.
-    "kalman-lqr-white": _baseline("ObserverLQRAgent", process_noise_std=100.0, slope_noise_std=0.0),
+    # default scenarios, falls more often on rough-terrain; on the board so the trade-off is visible. Its
+    # noise model (cart force 25 N, push 50 N per sample) was chosen on the training seeds (README).
+    "kalman-lqr-white": _baseline("ObserverLQRAgent", **_WHITE_NOISE),
+    # The same filter with lqr-ff's ṙ feed-forward.
+    "kalman-lqr-ff": _baseline("ObserverLQRAgent", **_WHITE_NOISE, feed_forward=True),
     "mrac": _baseline("MRACAgent"),
     "pid": _baseline("PIDAgent"),
     "balance-only": _baseline("BalanceOnlyAgent", "baselines.sanity"),

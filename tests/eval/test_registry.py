@@ -92,6 +92,17 @@ def test_an_sb3_model_file_is_an_agent(tmp_path: Path) -> None:
 
 def test_the_white_noise_kalman_variant_is_the_filter_without_the_terrain_state() -> None:
     white, full = make_agent("kalman-lqr-white"), make_agent("kalman-lqr")
-    assert (white.process_noise_std, white.slope_noise_std) == (100.0, 0.0)
+    assert (white.process_noise_std, white.push_noise_std, white.slope_noise_std) == (25.0, 50.0, 0.0)
     assert full.slope_noise_std > 0.0 and agent_env_id(white) == "SegwayMeasured-v0"
     assert np.array_equal(white.K, full.K)  # the same regulator: only the estimate differs
+
+
+def test_the_feed_forward_kalman_variant_adds_the_rate_reference_to_the_white_filter() -> None:
+    ff, white = make_agent("kalman-lqr-ff"), make_agent("kalman-lqr-white")
+    assert ff.feed_forward and not white.feed_forward and np.array_equal(ff.M, white.M)
+    obs = np.array([[0.1, 0.02, 0.3, 0.4]])  # y_x, y_θ, r, ṙ
+    a_ff, _ = ff.predict(obs)
+    a_white, _ = white.predict(obs)
+    # The gain acts on ẋ − ṙ: the action grows by K_2 ṙ / F_max (lqr-ff's feed-forward).
+    # float32 actions: to 1e-6
+    assert float(a_ff[0, 0] - a_white[0, 0]) == pytest.approx(ff.K[0, 1] * 0.4 / ff.max_force, rel=1e-6)
