@@ -19,7 +19,7 @@ MASSES = (40.0, 70.0, 100.0, 130.0, 160.0)
 
 # 1 m step from rest at the nominal 100 kg rider: (settling time 2 % bound s, steady-state error bound m).
 # Measured: LQR 2.87 s / <0.1 mm, Kalman-LQR 2.89 s / ~6 mm (sensor noise makes the cart wander),
-# MRAC 2.85 s / 0.4 mm, PID 4.45 s / 13 mm (its slow angle-integrator mode is still decaying at 10 s).
+# MRAC 2.85 s / 0.4 mm, PID 4.55 s (its slow angle-integrator mode is still decaying at 10 s).
 NOMINAL_STEP = {
     "LQRAgent": (3.2, 1e-3),
     "LQRFeedForwardAgent": (3.2, 1e-3),  # the same step response (ṙ = 0)
@@ -103,7 +103,7 @@ def test_mrac_adaptation_lowers_the_step_cost_off_nominal() -> None:
 
 @pytest.mark.parametrize(
     ("delay", "expected_falls"),
-    [(4, set()), (5, {"PID"})],
+    [(4, set()), (6, set()), (7, {"PID", "Kalman-LQR"})],
 )
 def test_actuation_delay_record(delay: int, expected_falls: set[str]) -> None:
     """Which agents drop the nominal rider on a 1 m step when the force acts ``delay`` periods late."""
@@ -135,11 +135,20 @@ def test_sine_sweep_model_based_agents_never_fall(cls: type) -> None:
     assert not any(_sine_falls(agent, m) for m in MASSES)
 
 
-def test_sine_sweep_pid_drops_heavy_riders() -> None:
-    """Honest record: the cascade PID drops riders of 130 kg and more on a 1 m, 1 rad/s sine (within 1 s)."""
-    agent = PIDAgent()
-    falls = {m: _sine_falls(agent, m) for m in MASSES}
-    assert falls == {40.0: False, 70.0: False, 100.0: False, 130.0: True, 160.0: True}
+def test_sine_sweep_pid_keeps_the_heavy_riders_the_unlimited_cascade_dropped() -> None:
+    """The lean limit and the anti-windup keep the 130 and 160 kg riders on a 1 m, 1 rad/s sine.
+
+    The textbook cascade (no lean limit, no back-calculation, raw rates) drops them within a second.
+    """
+    assert not any(_sine_falls(PIDAgent(), m) for m in MASSES)
+    textbook = PIDAgent(kd_theta=700.0, derivative_filter=0.0, max_lean=10.0, tracking_time=1e9)
+    assert {m: _sine_falls(textbook, m) for m in MASSES} == {
+        40.0: False,
+        70.0: False,
+        100.0: False,
+        130.0: True,
+        160.0: True,
+    }
 
 
 def test_kalman_estimate_converges_from_a_wrong_initial_estimate() -> None:
@@ -210,15 +219,16 @@ def test_mrac_gains_stay_bounded_over_long_noisy_runs(rider_mass: float) -> None
 
 
 def test_mrac_saturation_record_and_hedging() -> None:
-    """Actuator saturated at 175 N, 1 m step, seeds 0–5: the unhedged MRAC drops seed 0, the hedged one none."""
+    """Actuator saturated at 175 N, 1 m step, seeds 0–5: the MRAC without its shortfall estimate drops seed 0."""
 
     def falls(agent: Any) -> list[int]:
         env = gym.make("Segway-v0", rider_mass_range=None, force_limit=175.0)
         return [s for s in range(6) if rollout(agent, env, seed=s, options={"reference": "step"}).fell]
 
     assert falls(LQRAgent()) == []
-    assert falls(MRACAgent()) == [0]
-    assert falls(MRACAgent(force_limit=175.0)) == []
+    assert falls(MRACAgent(saturation_threshold=None)) == [0]
+    assert falls(MRACAgent()) == []  # the shortfall read from the state response
+    assert falls(MRACAgent(force_limit=175.0, saturation_threshold=None)) == []  # told the limit
 
 
 def test_mrac_neural_element_adapts_and_stays_bounded() -> None:
