@@ -96,9 +96,9 @@ _REGISTRY: dict[str, AgentFactory] = {
     # The filter without the terrain-force state (white cart-force and push noise only): cheaper on the
     # default scenarios, falls more often on rough-terrain; on the board so the trade-off is visible. Its
     # noise model (cart force 25 N, push 50 N per sample) was chosen on the training seeds (README).
-    "kalman-lqr-white": _baseline("ObserverLQRAgent", **_WHITE_NOISE),
+    "kalman-lqr-white": _baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE),
     # The same filter with lqr-ff's ṙ feed-forward.
-    "kalman-lqr-ff": _baseline("ObserverLQRAgent", **_WHITE_NOISE, feed_forward=True),
+    "kalman-lqr-ff": _baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE, feed_forward=True),
     "mrac": _baseline("MRACAgent"),
     "pid": _baseline("PIDAgent"),
     "balance-only": _baseline("BalanceOnlyAgent", "baselines.sanity"),
