@@ -126,17 +126,23 @@ def measure_single(steps: int = 4000, rounds: int = 5, seed: int = 0) -> SingleR
 
 #: Names of the physics-only contenders of :func:`measure_single`.
 RHS_NAME, RK4_NAME = "segway_rhs (one call)", "rk4_step (one state, numpy)"
-SCALAR_NAME = "kernel.step_row (one state, compiled: the single env's physics and cost)"
+SCALAR_NAME = "kernel.step_single (one state, compiled: the single env's whole period)"
 
 
 def _physics_runners(steps: int) -> dict[str, Callable[[], float]]:
-    from segway_env import CostWeights, SegwayParams, kernel
+    from segway_env import SegwayParams, kernel, layout
+    from segway_env.config import EnvConfig
     from segway_env.dynamics import rk4_step, segway_rhs
 
     params = SegwayParams()
     x = np.array([0.1, 0.0, 0.05, 0.0])
-    c = kernel.constants(0.01, 1, 500.0, 0.6, 5.0, 100.0, CostWeights())
-    p = np.array([params.M, params.m, params.b, params.l, params.I, params.g])
+    config = EnvConfig()
+    c, state, out = layout.constants(config), x.copy(), np.zeros(len(layout.OUTPUTS))
+    line, z, std, obs = np.zeros(0), np.zeros(4), np.zeros(4), np.zeros(6, dtype=np.float32)
+
+    def one_step() -> None:
+        state[:] = x
+        kernel.step_single(0.02, state, 0.0, 0.0, 0.0, 0.0, 0.0, 100.0, c, line, 0, z, std, config.obs_high, out, obs)
 
     def timed(fn: Callable[[], object]) -> Callable[[], float]:
         def run() -> float:
@@ -151,7 +157,7 @@ def _physics_runners(steps: int) -> dict[str, Callable[[], float]]:
     return {
         RHS_NAME: timed(lambda: segway_rhs(0.0, x, (10.0, 0.0), params)),
         RK4_NAME: timed(lambda: rk4_step(x, (10.0, 0.0), 0.01, params)),
-        SCALAR_NAME: timed(lambda: kernel.step_row(0.1, 0.0, 0.05, 0.0, 10.0, 0.0, 0.0, 0.0, 100.0, c, p)),
+        SCALAR_NAME: timed(one_step),
     }
 
 
@@ -247,15 +253,16 @@ def _sync_vector_runner(num_envs: int, steps: int, seed: int) -> Callable[[], fl
 def _kernel_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
     """Row-steps/s of the compiled step alone (one thread, no env around it): the physics' share."""
     from segway_env import kernel
+    from segway_env.layout import OUTPUTS
     from segway_env.vector import SegwayVectorEnv
 
     env = SegwayVectorEnv(num_envs, reference="step")
     env.reset(seed=seed)
     t = env._tables  # the env's own arrays, so the kernel sees exactly what a step gives it
-    k, out, obs = env._k.copy(), np.empty((num_envs, 9)), env._obs.copy()
+    k, out, obs = env._k.copy(), np.empty((len(OUTPUTS), num_envs)), env._obs.copy()
     args = (np.zeros(num_envs), env._all, env._states.copy(), env._masses, np.zeros(num_envs), k, env._r_now.copy(),
             env._rd_now.copy(), env._delay, 0, t.times, env._ref_index, t.r, t.rd, env._mixtures, env._counts,
-            env._no_noise, env.config.noise_std, env._obs_high, env._c, env._p, np.inf, out, obs)  # fmt: skip
+            env._no_noise, env.config.noise_std, env._obs_high, env._c, out, obs)  # fmt: skip
 
     def run() -> float:
         start = time.perf_counter()

@@ -7,8 +7,8 @@ with a handful of array assignments.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Mapping, Sequence
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -17,12 +17,22 @@ from numpy.typing import NDArray
 import segway_env
 from eval.registry import ENV_IDS
 from eval.scenarios import EpisodeSpec, Scenario
+from segway_env.cost import COST_TERMS
 
 FloatArray = NDArray[np.float64]
 ObsArray = NDArray[np.float32]
 BoolArray = NDArray[np.bool_]
 
-__all__ = ["EnvGroup", "SingleEnvs", "VectorEnvRows", "group_key", "make_env"]
+__all__ = [
+    "EnvGroup",
+    "ResetRecord",
+    "SingleEnvs",
+    "StepRecord",
+    "VectorEnvRows",
+    "cost_rate",
+    "group_key",
+    "make_env",
+]
 
 
 def make_env(env_id: str, scenario: Scenario, episode: EpisodeSpec) -> gym.Env[Any, Any]:
@@ -50,10 +60,34 @@ def group_key(env_id: str, scenario: Scenario, spec: EpisodeSpec, vectorize: boo
     return run_id, config, round(scenario.duration / segway_env.DT)
 
 
-#: What one control period of a group records, one entry per row: observation, terminated, truncated,
-#: time s, state, reference m, force N, cost rate 1/s (rows that were inactive hold anything).
-_Step = tuple[ObsArray, BoolArray, BoolArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
-_COST_KEYS = ("position", "velocity", "tilt", "tilt_rate", "effort")
+class StepRecord(NamedTuple):
+    """What one control period of a group records, one entry per row (rows that were inactive hold anything)."""
+
+    obs: ObsArray
+    terminated: BoolArray
+    truncated: BoolArray
+    time: FloatArray  #: s
+    state: FloatArray  #: ``(rows, 4)``
+    reference: FloatArray  #: m
+    force: FloatArray  #: applied, N
+    cost: FloatArray  #: the cost rate, 1/s: the terms of ``info["cost"]`` summed in the order of COST_TERMS
+
+
+class ResetRecord(NamedTuple):
+    """What a group's reset records, one entry per row."""
+
+    obs: ObsArray
+    time: FloatArray
+    state: FloatArray
+    reference: FloatArray
+
+
+def cost_rate(cost: Mapping[str, Any]) -> Any:
+    """The sum of an ``info["cost"]`` mapping's terms (floats or arrays), in the order of :data:`COST_TERMS`."""
+    total = cost[COST_TERMS[0]]
+    for term in COST_TERMS[1:]:
+        total = total + cost[term]
+    return total
 
 
 class SingleEnvs:
@@ -64,16 +98,16 @@ class SingleEnvs:
         self.envs = [make_env(env_id, scenario, spec) for spec in self.specs]
         self.size = len(self.specs)
 
-    def reset(self) -> tuple[ObsArray, FloatArray, FloatArray, FloatArray]:
+    def reset(self) -> ResetRecord:
         out = [env.reset(seed=s.seed, options=s.reset_options()) for env, s in zip(self.envs, self.specs, strict=True)]
-        return (
+        return ResetRecord(
             np.stack([o for o, _ in out]),
             np.asarray([i["time"] for _, i in out], dtype=np.float64),
             np.stack([i["state"] for _, i in out]).astype(np.float64),
             np.asarray([i["reference"] for _, i in out], dtype=np.float64),
         )
 
-    def step(self, actions: ObsArray, active: BoolArray) -> _Step:
+    def step(self, actions: ObsArray, active: BoolArray) -> StepRecord:
         m = len(self.envs)
         obs: ObsArray | None = None
         term, trunc = np.zeros(m, dtype=bool), np.zeros(m, dtype=bool)
@@ -86,8 +120,10 @@ class SingleEnvs:
             obs[j] = o
             term[j], trunc[j] = bool(terminated), bool(truncated)
             t[j], state[j], ref[j], force[j] = info["time"], info["state"], info["reference"], info["force"]
-            cost[j] = sum(float(info["cost"][key]) for key in _COST_KEYS)  # the vector env's order of addition
-        return (np.zeros((m, 0), np.float32) if obs is None else obs), term, trunc, t, state, ref, force, cost
+            cost[j] = cost_rate(info["cost"])
+        return StepRecord(
+            (np.zeros((m, 0), np.float32) if obs is None else obs), term, trunc, t, state, ref, force, cost
+        )
 
     def close(self) -> None:
         for env in self.envs:
@@ -116,24 +152,23 @@ class VectorEnvRows:
             **kwargs,
         )
 
-    def reset(self) -> tuple[ObsArray, FloatArray, FloatArray, FloatArray]:
+    def reset(self) -> ResetRecord:
         rows = np.arange(len(self.specs))
         obs, info = self.env.unwrapped.reset_rows(
             rows, [s.seed for s in self.specs], [s.reset_options() for s in self.specs]
         )
-        return (
+        return ResetRecord(
             np.asarray(obs),
             np.asarray(info["time"], dtype=np.float64),
             np.array(info["state"], dtype=np.float64),
             np.asarray(info["reference"], dtype=np.float64),
         )
 
-    def step(self, actions: ObsArray, active: BoolArray) -> _Step:
+    def step(self, actions: ObsArray, active: BoolArray) -> StepRecord:
         act = np.where(active[:, None], actions, np.float32(0.0)).astype(np.float32)
         obs, _, terminated, truncated, info = self.env.step(act)
-        c = info["cost"]
-        cost = c["position"] + c["velocity"] + c["tilt"] + c["tilt_rate"] + c["effort"]
-        return (
+        cost = cost_rate(info["cost"])
+        return StepRecord(
             np.asarray(obs),
             np.asarray(terminated, dtype=bool),
             np.asarray(truncated, dtype=bool),

@@ -121,7 +121,8 @@ class _Group:
             self.slices.append((i, slice(lo, hi), np.asarray([position[r] for r in rows[lo:hi]])))
 
     def reset(self, obs: list[ObsArray]) -> None:
-        o, self.times[0], self.states[0], self.refs[0] = self.env.reset()
+        rec = self.env.reset()
+        o, self.times[0], self.states[0], self.refs[0] = rec.obs, rec.time, rec.state, rec.reference
         for i, sl, pos in self.slices:
             obs[i][pos] = o[sl]
 
@@ -136,11 +137,11 @@ class _Group:
         on = self.on
         if not on.any():
             return 0
-        o, term, trunc, self.times[k + 1], self.states[k + 1], self.refs[k + 1], self.forces[k], self.costs[k] = (
-            self.env.step(act, on)
-        )
-        ended = on & (term | trunc | (k + 1 >= self.planned))
-        self.fell |= on & term
+        rec = self.env.step(act, on)
+        o, self.times[k + 1], self.states[k + 1], self.refs[k + 1] = rec.obs, rec.time, rec.state, rec.reference
+        self.forces[k], self.costs[k] = rec.force, rec.cost
+        ended = on & (rec.terminated | rec.truncated | (k + 1 >= self.planned))
+        self.fell |= on & rec.terminated
         self.length[ended] = k + 1
         for i, sl, pos in self.slices:
             obs[i][pos] = o[sl]

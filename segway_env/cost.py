@@ -10,18 +10,23 @@ Per unit time the cost is
 and the reward of one control period is ``−c · dt``. An LQR designed with
 ``Q = diag(q_x, q_v, q_θ, q_ω)`` and ``R = ρ / F_max²`` (force in N) is optimal for this cost in the
 linear regime, which is why :class:`baselines.LQRAgent` uses exactly these weights.
+
+The terms are written once, in :func:`cost_rates`; the weights' field names are the terms'
+names (:data:`COST_TERMS`), and every layout that carries the terms (the kernel's outputs,
+``info["cost"]``, the evaluator's records) is built from that tuple. numpy calls
+:func:`cost_rates` on arrays, the compiled kernel on floats.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["CostWeights"]
+__all__ = ["COST_TERMS", "CostWeights", "cost_rates", "period_reward"]
 
 FloatArray = NDArray[np.float64]
 
@@ -53,7 +58,7 @@ class CostWeights:
     effort: float = 4.0
 
     def __post_init__(self) -> None:
-        for name in ("position", "velocity", "tilt", "tilt_rate"):
+        for name in COST_TERMS[:-1]:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"CostWeights.{name} must be finite and >= 0, got {v!r}")
@@ -72,6 +77,11 @@ class CostWeights:
         """``R = ρ / max_force²`` for the force in N, as a 1×1 matrix."""
         return np.array([[self.effort / max_force**2]])
 
+    @property
+    def vector(self) -> FloatArray:
+        """The weights in the order of :data:`COST_TERMS` (the ``w`` of :func:`cost_rates`)."""
+        return np.array([getattr(self, name) for name in COST_TERMS], dtype=np.float64)
+
     def terms(
         self, state: FloatArray, r: float | FloatArray, r_dot: float | FloatArray, action: float | FloatArray
     ) -> dict[str, FloatArray]:
@@ -83,16 +93,36 @@ class CostWeights:
     def rate_terms(
         self, x: Any, x_dot: Any, theta: Any, theta_dot: Any, r: Any, r_dot: Any, action: Any
     ) -> dict[str, Any]:
-        """The terms from the state's components, floats or arrays alike.
+        """:func:`cost_rates` from the state's components (floats or arrays), keyed by :data:`COST_TERMS`."""
+        values = cost_rates(x, x_dot, theta, theta_dot, r, r_dot, action, self.vector)
+        return dict(zip(COST_TERMS, values, strict=True))
 
-        Squares are written ``e * e`` (exact to rounding for floats and arrays), so a float
-        evaluation in the single env and an array evaluation in the vector env give the same bits.
-        """
-        ex, ev = x - r, x_dot - r_dot
-        return {
-            "position": self.position * (ex * ex),
-            "velocity": self.velocity * (ev * ev),
-            "tilt": self.tilt * (theta * theta),
-            "tilt_rate": self.tilt_rate * (theta_dot * theta_dot),
-            "effort": self.effort * (action * action),
-        }
+
+#: The cost-rate terms, in order: the field names of :class:`CostWeights`.
+COST_TERMS: tuple[str, ...] = tuple(f.name for f in fields(CostWeights))
+
+
+def cost_rates(x: Any, x_dot: Any, theta: Any, theta_dot: Any, r: Any, r_dot: Any, a: Any, w: Any) -> tuple[Any, ...]:
+    """The cost-rate terms of :data:`COST_TERMS` (per s) at one state, floats or arrays alike.
+
+    ``a = F / max_force``; ``w`` the weights in the same order (:attr:`CostWeights.vector`).
+    Squares are written ``e * e`` (exact to rounding for floats and arrays), so a float
+    evaluation in the compiled kernel and an array evaluation in numpy give the same bits.
+    Adding a term means a field of :class:`CostWeights` and its expression here, in the same place.
+    """
+    ex, ev = x - r, x_dot - r_dot
+    return (
+        w[0] * (ex * ex),
+        w[1] * (ev * ev),
+        w[2] * (theta * theta),
+        w[3] * (theta_dot * theta_dot),
+        w[4] * (a * a),
+    )
+
+
+def period_reward(rates: tuple[Any, ...], dt: Any, fell: Any, fall_penalty: Any) -> Any:
+    """The reward of one control period: ``−dt ·`` the sum of ``rates`` (in order), ``− fall_penalty`` if it fell."""
+    total = rates[0]
+    for rate in rates[1:]:
+        total = total + rate
+    return -dt * total - fall_penalty * fell

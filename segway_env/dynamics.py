@@ -70,12 +70,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from segway_env.params import SegwayParams
+from segway_env.trig import sincos
 
 __all__ = [
     "OUTPUT_MATRIX",
     "ParamsLike",
     "energy",
     "linearize",
+    "rk4_stages",
     "rk4_step",
     "segway_rhs",
 ]
@@ -138,7 +140,7 @@ def _accelerations(
     The one place the equations of motion are written. Only ``+ − × ÷`` are used, so the same
     code runs on arrays (:func:`segway_rhs`, interpreted by numpy) and on floats (compiled by
     numba in :mod:`segway_env.kernel`, the step of every env), with the same IEEE results for the
-    same inputs; ``sin θ`` and ``cos θ`` come in as arguments.
+    same inputs; ``sin θ`` and ``cos θ`` come in as arguments (:func:`segway_env.trig.sincos`).
     """
     a11 = M + m
     a12 = m * length * cos
@@ -175,27 +177,61 @@ def segway_rhs(t: float, x: ArrayLike, u: ArrayLike, params: ParamsLike = None) 
     M, m, b, length, inertia, g = _unpack(params)
     xdot, theta, omega = s[..., 1], s[..., 2], s[..., 3]
     force, push = _split_input(u, s.shape[:-1])
-    xddot, thddot = _accelerations(xdot, np.sin(theta), np.cos(theta), omega, force, push, M, m, b, length, inertia, g)
+    sin, cos = sincos(theta)
+    xddot, thddot = _accelerations(xdot, sin, cos, omega, force, push, M, m, b, length, inertia, g)
     return np.stack(np.broadcast_arrays(xdot, xddot, omega, thddot), axis=-1)
 
 
+def rk4_stages(
+    x: Any, v: Any, th: Any, w: Any, force: Any, push: Any, h: Any,
+    M: Any, m: Any, b: Any, length: Any, inertia: Any, g: Any,
+) -> tuple[Any, Any, Any, Any]:  # fmt: skip
+    """One classical RK4 step of ``h`` s from ``(x, ẋ, θ, θ̇)`` with ``force``, ``push`` (N) held.
+
+    The one place the integrator is written: :func:`rk4_step` calls it on arrays, the compiled
+    kernel (:mod:`segway_env.kernel`) on floats, with the same IEEE results (only ``+ − × ÷`` and
+    :func:`segway_env.trig.sincos`). Stage ``j`` evaluates :func:`_accelerations` at
+    ``s + c_j h k_{j−1}`` (``c = 0, ½, ½, 1``); the step is ``s + h/6 (k₁ + 2k₂ + 2k₃ + k₄)``.
+    """
+    hh, h6 = 0.5 * h, h / 6.0
+    sin, cos = sincos(th)
+    a1, b1 = _accelerations(v, sin, cos, w, force, push, M, m, b, length, inertia, g)
+    v2, w2 = v + hh * a1, w + hh * b1
+    sin, cos = sincos(th + hh * w)
+    a2, b2 = _accelerations(v2, sin, cos, w2, force, push, M, m, b, length, inertia, g)
+    v3, w3 = v + hh * a2, w + hh * b2
+    sin, cos = sincos(th + hh * w2)
+    a3, b3 = _accelerations(v3, sin, cos, w3, force, push, M, m, b, length, inertia, g)
+    v4, w4 = v + h * a3, w + h * b3
+    sin, cos = sincos(th + h * w3)
+    a4, b4 = _accelerations(v4, sin, cos, w4, force, push, M, m, b, length, inertia, g)
+    return (
+        x + h6 * (v + 2.0 * v2 + 2.0 * v3 + v4),
+        v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+        th + h6 * (w + 2.0 * w2 + 2.0 * w3 + w4),
+        w + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+    )
+
+
 def rk4_step(x: ArrayLike, u: ArrayLike, dt: float, params: ParamsLike = None, substeps: int = 1) -> FloatArray:
-    """Advance the state by ``dt`` seconds with classical RK4, ``u`` held constant (zero-order hold).
+    """Advance the state by ``dt`` seconds with classical RK4 (:func:`rk4_stages`), ``u`` held (zero-order hold).
 
     ``substeps`` RK4 steps of ``dt / substeps`` are taken; the local error is O(h⁵), the global
-    error O(h⁴) (``tests/segway_env/test_dynamics.py`` checks the order).
+    error O(h⁴) (``tests/segway_env/test_dynamics.py`` checks the order). ``x``, ``u`` and
+    ``params`` as :func:`segway_rhs`.
     """
     if substeps < 1:
         raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
     s = np.asarray(x, dtype=np.float64)
+    if s.shape[-1:] != (4,) or s.ndim > 2:
+        raise ValueError(f"x must have shape (4,) or (n, 4), got {s.shape}")
+    M, m, b, length, inertia, g = _unpack(params)
+    force, push = _split_input(u, s.shape[:-1])
     h = dt / substeps
+    pos, vel, th, w = s[..., 0], s[..., 1], s[..., 2], s[..., 3]
     for _ in range(substeps):
-        k1 = segway_rhs(0.0, s, u, params)
-        k2 = segway_rhs(0.0, s + 0.5 * h * k1, u, params)
-        k3 = segway_rhs(0.0, s + 0.5 * h * k2, u, params)
-        k4 = segway_rhs(0.0, s + h * k3, u, params)
-        s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return s
+        pos, vel, th, w = rk4_stages(pos, vel, th, w, force, push, h, M, m, b, length, inertia, g)
+    return np.stack(np.broadcast_arrays(pos, vel, th, w), axis=-1)
 
 
 def linearize(params: SegwayParams | None = None) -> tuple[FloatArray, FloatArray]:

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from segway_env import kernel
 from segway_env.config import DEFAULT_MEASURED_NOISE, ConfigView, EnvConfig
+from segway_env.cost import COST_TERMS
 from segway_env.disturbances import PushSchedule
 from segway_env.episode import (
     FIRST_FILL,
@@ -21,6 +22,7 @@ from segway_env.episode import (
     draw_starts,
     shared_time_grid,
 )
+from segway_env.layout import FELL, FORCE, N_COST, OUTPUTS, REWARD, constants
 from segway_env.references import MixtureReference, Reference
 
 __all__ = ["DEFAULT_MEASURED_NOISE", "RESET_OPTIONS", "SPEED_BOUND", "SegwayEnv"]
@@ -154,12 +156,8 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
         self._noisy = bool(np.any(self.sensor_noise_std))
         self._meas_dim = 4 if self.observe == "state" else 2
         self._zeros = np.zeros(self._meas_dim)
-        self._c = kernel.constants(
-            self.dt, self.substeps, self.max_force, self.fall_angle, self.track_limit, self.fall_penalty, self.weights
-        )
-        p = self.params
-        self._p = np.array([p.M, p.m, p.b, p.l, p.I, p.g])
-        self._out = np.zeros(8)
+        self._c = constants(self.config)
+        self._out = np.zeros(len(OUTPUTS))
         self._obs = np.zeros(self._meas_dim + 2, dtype=np.float32)
         self._tables = ReferenceTables(self.dt, _GRID_STEPS, 2 * self.track_limit)
 
@@ -175,7 +173,8 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
         self._rider_mass = self.params.m
         self._plant = self.params
         self._reference: Reference = MixtureReference((0.0,), (0.0,), (0.0,), (1.0,))
-        self._delay_line: list[float] = []
+        self._delay_line = np.zeros(self.actuation_delay)  # ring buffer of the forces not yet applied, N
+        self._delay_pos = 0
         self._push_schedule = PushSchedule(None, np.random.default_rng(0))
         self._mass_stepped = False
         self._terminated = False
@@ -194,7 +193,8 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
         self._time = 0.0
         self._k = 0
         self._set_reference(start.references[0], start.mixtures[0], int(start.counts[0]))
-        self._delay_line = [0.0] * self.actuation_delay
+        self._delay_line[:] = 0.0
+        self._delay_pos = 0
         self._push_schedule = start.schedules[0]
         self._mass_stepped = False
         self._terminated = False
@@ -224,12 +224,6 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
             raise ValueError(f"action must be finite, got {a0!r}")
         if self._terminated:
             return self._after_termination()
-        force = min(max(a0, -1.0), 1.0) * self.max_force
-        if self.force_limit is not None:
-            force = min(max(force, -self.force_limit), self.force_limit)
-        if self.actuation_delay:
-            self._delay_line.append(force)
-            force = self._delay_line.pop(0)
         if self.mass_step is not None and not self._mass_stepped and self._time >= self.mass_step.time - 1e-12:
             self._mass_stepped = True
             self._rider_mass += self.mass_step.delta
@@ -241,13 +235,16 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
             self._fill_reference(k + 1)
         z = self.np_random.normal(0.0, 1.0, size=self._meas_dim) if self._noisy else self._zeros
         r1, rd1 = self._ref_r[k + 1], self._ref_rd[k + 1]
-        self._transition(force, push, self._ref_r[k], self._ref_rd[k], r1, rd1, z)
-        c0, c1, c2, c3, c4, reward, fell, _ = self._out.tolist()
+        self._transition(a0, push, self._ref_r[k], self._ref_rd[k], r1, rd1, z)
+        if self.actuation_delay:
+            self._delay_pos = (self._delay_pos + 1) % self.actuation_delay
+        out = self._out.tolist()
+        reward, fell, force = out[REWARD], out[FELL], out[FORCE]
         self._k = k + 1
         self._time = float(self._times[k + 1])
         terminated = fell > 0.0
         self._terminated = terminated
-        cost = {"position": c0, "velocity": c1, "tilt": c2, "tilt_rate": c3, "effort": c4}
+        cost = dict(zip(COST_TERMS, out[:N_COST], strict=False))
         obs = self._obs.copy()
         info = self._info(r1, rd1, force=force, push=push, cost=cost)
         if terminated:
@@ -256,16 +253,19 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
             self.render()
         return obs, reward, terminated, False, info
 
-    def _transition(self, force: float, push: float, r: float, rd: float, r1: float, rd1: float, z: FloatArray) -> None:
-        """One control period: advance ``self._state``; fill ``self._out`` (kernel layout) and ``self._obs``.
+    def _transition(
+        self, action: float, push: float, r: float, rd: float, r1: float, rd1: float, z: FloatArray
+    ) -> None:
+        """One control period of the normalised ``action``: advance ``self._state`` and the delay line
+        (not its position); fill ``self._out`` (:data:`segway_env.layout.OUTPUTS`) and ``self._obs``.
 
         The integration hook of :meth:`step`: the compiled :func:`segway_env.kernel.step_single`
         (RK4 of :mod:`segway_env.dynamics`, the vector env's very code); another backend
         (``SegwayRigid-v0``) overrides it and keeps everything else of the step.
         """
         kernel.step_single(
-            self._state, force, push, r, rd, r1, rd1, self._rider_mass, self._c, self._p, z,
-            self.config.noise_std, self._obs_high, self._out, self._obs,
+            action, self._state, push, r, rd, r1, rd1, self._rider_mass, self._c, self._delay_line, self._delay_pos,
+            z, self.config.noise_std, self._obs_high, self._out, self._obs,
         )  # fmt: skip
 
     def _after_termination(self) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:

@@ -146,7 +146,31 @@ def draw_starts(config: EnvConfig, rng: np.random.Generator, options: Sequence[d
             f"mass_step.delta={config.mass_step.delta} kg would make the rider mass "
             f"{masses.min() + config.mass_step.delta} kg <= 0; use a smaller cargo change or a heavier rider_mass_range"
         )
-    specs = [config.reference] * k if plain else [o.get("reference", config.reference) for o in options]
+    spec = config.reference
+    random = isinstance(spec, str) and spec == "random"
+    if plain and not random and not isinstance(spec, MixtureReference):
+        # one reference for every row: a named one draws nothing, so one object stands for k of them
+        reference = make_reference(spec, rng, horizon=config.horizon)
+        mixtures, counts = np.zeros((k, 4, 1)), np.zeros(k, dtype=np.int64)
+        references: list[Reference | None] = [reference] * k
+    elif plain and random:
+        mixtures, counts = sample_mixtures(rng, k, horizon=config.horizon)
+        references = [None] * k
+    else:
+        mixtures, counts, references = _row_references(config, rng, options)
+    if config.pushes is None:
+        schedules = [_NO_PUSHES] * k
+    else:  # RandomPushes draw row by row (the single env's order); fixed pushes draw nothing
+        schedules = [PushSchedule(config.pushes, rng) for _ in range(k)]
+    return Starts(states, masses, mixtures, counts, references, schedules)
+
+
+def _row_references(
+    config: EnvConfig, rng: np.random.Generator, options: Sequence[dict[str, Any]]
+) -> tuple[FloatArray, NDArray[np.int64], list[Reference | None]]:
+    """The references of rows with their own ``reference`` options: random ones in one batch, then the others."""
+    k = len(options)
+    specs = [o.get("reference", config.reference) for o in options]
     random_rows = [j for j in range(k) if isinstance(specs[j], str) and specs[j] == "random"]
     drawn_mix, drawn_counts = sample_mixtures(rng, len(random_rows), horizon=config.horizon)
     width = drawn_mix.shape[2]
@@ -157,20 +181,17 @@ def draw_starts(config: EnvConfig, rng: np.random.Generator, options: Sequence[d
             width = max(width, len(spec.starts))
         elif not (isinstance(spec, str) and spec == "random"):
             references[j] = make_reference(spec, rng, horizon=config.horizon)
-    if len(random_rows) == k:
-        mixtures, counts = drawn_mix, drawn_counts
-    else:
-        mixtures = np.zeros((k, 4, width))
-        counts = np.zeros(k, dtype=np.int64)
-        mixtures[random_rows, :, : drawn_mix.shape[2]] = drawn_mix
-        counts[random_rows] = drawn_counts
-        for j in range(k):
-            spec = specs[j]
-            if isinstance(spec, MixtureReference):
-                mixtures[j, :, : len(spec.starts)] = spec.as_array()
-                counts[j] = len(spec.starts)
-    schedules = [PushSchedule(config.pushes, rng) for _ in range(k)] if config.pushes is not None else [_NO_PUSHES] * k
-    return Starts(states, masses, mixtures, counts, references, schedules)
+    mixtures = np.zeros((k, 4, width))
+    counts = np.zeros(k, dtype=np.int64)
+    mixtures[random_rows, :, : drawn_mix.shape[2]] = drawn_mix
+    counts[random_rows] = drawn_counts
+    for j in range(k):
+        spec = specs[j]
+        if isinstance(spec, MixtureReference):
+            mixtures[j, :, : len(spec.starts)] = spec.as_array()
+            counts[j] = len(spec.starts)
+            references[j] = None
+    return mixtures, counts, references
 
 
 _NO_PUSHES = PushSchedule(None, np.random.default_rng(0))

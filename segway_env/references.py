@@ -15,6 +15,8 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from segway_env.trig import sincos
+
 __all__ = [
     "REFERENCE_NAMES",
     "MixtureReference",
@@ -23,6 +25,7 @@ __all__ = [
     "SquareReference",
     "StepReference",
     "make_reference",
+    "mixture_value",
     "sample_mixtures",
 ]
 
@@ -166,9 +169,18 @@ class MixtureReference:
         level = np.asarray(self.levels)[i]
         amp = np.asarray(self.amplitudes)[i]
         omega = np.asarray(self.omegas)[i]
-        tau = ta - self._starts[i]
-        r = level + amp * np.sin(omega * tau)
-        return _out(t, r, amp * omega * np.cos(omega * tau))
+        r, rd = mixture_value(level, amp, omega, ta - self._starts[i])
+        return _out(t, r, rd)
+
+
+def mixture_value(level: Any, amplitude: Any, omega: Any, tau: Any) -> tuple[Any, Any]:
+    """``r`` (m) and ``ṙ`` (m/s) of one :class:`MixtureReference` segment, ``tau`` s after its start.
+
+    ``r = level + amplitude · sin(omega tau)``, ``ṙ = amplitude · omega · cos(omega tau)``; floats
+    or arrays (the compiled kernel evaluates random references with this very function).
+    """
+    sin, cos = sincos(omega * tau)
+    return level + amplitude * sin, amplitude * omega * cos
 
 
 def sample_mixtures(

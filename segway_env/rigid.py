@@ -42,8 +42,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from segway_env import kernel
+from segway_env.cost import cost_rates, period_reward
 from segway_env.env import SegwayEnv
+from segway_env.layout import FELL, FORCE, FORCE_LIMIT, N_COST, PUSH, REWARD
 from segway_env.params import SegwayParams
+from segway_env.rules import applied_force, delayed, fallen
 
 __all__ = [
     "RIGID_SUBSTEPS",
@@ -327,24 +330,28 @@ class SegwayRigidEnv(SegwayEnv):
         """The pymunk world of a new episode, from ``self._plant`` and ``self._state`` (set by reset)."""
         return RigidSegway(self._plant, self._state, iterations=self.solver_iterations)
 
-    def _transition(self, force: float, push: float, r: float, rd: float, r1: float, rd1: float, z: FloatArray) -> None:
+    def _transition(
+        self, action: float, push: float, r: float, rd: float, r1: float, rd1: float, z: FloatArray
+    ) -> None:
         """One control period with pymunk instead of RK4 (overrides the base env's kernel hook).
 
-        The cost terms and the reward come from the kernel's :func:`~segway_env.kernel.step_row` on
-        the period's start (its RK4 result is discarded), the fall test and the observation are the
-        base env's, on the state pymunk reached.
+        The force (clip, saturation, delay line), the cost terms at the period's start, the reward
+        and the fall test are the kernel's formulas (:mod:`segway_env.rules`, :mod:`segway_env.cost`)
+        evaluated here on floats; the fall test and the observation see the state pymunk reached.
         """
+        force = float(applied_force(action, self.max_force, self._c[FORCE_LIMIT]))
+        if self.actuation_delay:
+            force = float(delayed(self._delay_line, self._delay_pos, force))
         x, v, th, w = self._state.tolist()
-        *_, c0, c1, c2, c3, c4, reward, _ = kernel.step_row(
-            x, v, th, w, force, push, r, rd, self._rider_mass, self._c, self._p
-        )
+        rates = cost_rates(x, v, th, w, r, rd, force / self.max_force, self.weights.vector)
         self._advance(force, push)
         x, v, th, w = self._state.tolist()
-        finite = math.isfinite(x) and math.isfinite(v) and math.isfinite(th) and math.isfinite(w)
-        fell = (not finite) or abs(th) > self.fall_angle or abs(x) > self.track_limit
-        if not finite:
+        fell = bool(fallen(x, v, th, w, self.fall_angle, self.track_limit))
+        if not np.all(np.isfinite(self._state)):
             self._state = np.nan_to_num(self._state, nan=0.0, posinf=1e6, neginf=-1e6)
-        self._out[:7] = (c0, c1, c2, c3, c4, reward - self.fall_penalty if fell else reward, 1.0 if fell else 0.0)
+        self._out[:N_COST] = rates
+        self._out[REWARD] = period_reward(rates, self.dt, fell, self.fall_penalty)
+        self._out[FELL], self._out[FORCE], self._out[PUSH] = float(fell), force, push
         kernel.observe_single(self._state, z, self.config.noise_std, r1, rd1, self._obs_high, self._obs)
 
     def _advance(self, force: float, push: float) -> None:

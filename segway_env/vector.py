@@ -52,10 +52,12 @@ from numpy.typing import NDArray
 
 from segway_env import kernel
 from segway_env.config import ConfigView, EnvConfig
+from segway_env.cost import COST_TERMS, cost_rates
 from segway_env.disturbances import PushSchedule, RandomPushes
 from segway_env.episode import ReferenceTables, Starts, check_options, draw_starts, fixed_push_table
+from segway_env.layout import FELL, FORCE, N_COST, OUTPUTS, PUSH, REWARD, constants
 from segway_env.threads import KernelThreads
-from segway_env.vector_info import COST_KEYS, add_final, vector_info
+from segway_env.vector_info import add_final, vector_info
 
 __all__ = ["SegwayVectorEnv"]
 
@@ -163,19 +165,16 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         self.action_space = batch_space(self.single_action_space, n)
         self._meas_dim = 4 if self.observe == "state" else 2
         self._noisy = bool(np.any(self.sensor_noise_std))
-        self._c = kernel.constants(
-            self.dt, self.substeps, self.max_force, self.fall_angle, self.track_limit, self.fall_penalty, self.weights
-        )
+        self._c = constants(self.config)
         p = self.params
-        self._p = np.array([p.M, p.m, p.b, p.l, p.I, p.g])
-        self._force_limit = np.inf if self.force_limit is None else self.force_limit
 
         steps = self.max_episode_steps if self.max_episode_steps is not None else _GRID_STEPS
         self._tables = ReferenceTables(self.dt, steps, 2 * self.track_limit)
         self._push_table = self._fixed_pushes()
         self._rng: np.random.Generator | None = None  # the shared generator
         self._own: list[np.random.Generator | None] = [None] * n  # rows reset with a seed of their own
-        self._states = np.zeros((n, 4))
+        self._owned = np.zeros(n, dtype=np.bool_)  # which rows have one
+        self._states = np.zeros((4, n))  # column-wise: row i's state is self._states[:, i]
         self._k = np.zeros(n, dtype=np.int64)
         self._masses = np.full(n, p.m)
         self._mass_stepped = np.zeros(n, dtype=np.bool_)
@@ -224,7 +223,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         else:
             self._seed(seed)
             if seed is not None:
-                self._own = [None] * n
+                self._disown()
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
         if mask is None:
@@ -274,10 +273,11 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         for i, seed in zip(rows.tolist(), seeds, strict=True):
             if seed is not None:
                 self._own[i], _ = seeding.np_random(int(seed))
+                self._owned[i] = True
         self._start(rows, parsed)
         self._started = True
         self._autoreset[rows] = False
-        out = np.zeros((self.num_envs, 9))
+        out = np.zeros((len(OUTPUTS), self.num_envs))
         self._reset_cost(rows, out)
         return self._obs.copy(), self._info(rows, out)
 
@@ -309,19 +309,18 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
                 self._masses[steps_now] += self.mass_step.delta
         push = self._pushes(active)
         z = self._step_noise(active, any_reset)
-        out = np.empty((n, 9))
+        out = np.empty((len(OUTPUTS), n))
         tables = self._tables
         self._threads.run(
             kernel.step_rows_serial, kernel.step_rows,
             a, active, self._states, self._masses, push, self._k, self._r_now, self._rd_now, self._delay,
             self._delay_pos, tables.times, self._ref_index, tables.r, tables.rd, self._mixtures, self._counts, z,
-            self.config.noise_std, self._obs_high, self._c, self._p, self._force_limit, out, self._obs,
+            self.config.noise_std, self._obs_high, self._c, out, self._obs,
         )  # fmt: skip
         if self.actuation_delay:
             self._delay_pos = (self._delay_pos + 1) % self.actuation_delay
-        out[:, 8] = push
-        reward = out[:, 5].copy()
-        terminated: BoolArray = out[:, 6] != 0.0
+        reward = out[REWARD].copy()
+        terminated: BoolArray = out[FELL] != 0.0
         if self.max_episode_steps is not None:
             truncated = self._k >= self.max_episode_steps
         else:
@@ -361,7 +360,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
 
             self._renderer = SegwayRenderer("rgb_array", self.track_limit, self.params.l, self.metadata["render_fps"])
         frames = [
-            self._renderer.draw(self._states[i], float(self._r_now[i]), float(self._masses[i])) for i in self._rows
+            self._renderer.draw(self._states[:, i], float(self._r_now[i]), float(self._masses[i])) for i in self._rows
         ]
         return tuple(frames)
 
@@ -375,7 +374,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
     @property
     def states(self) -> FloatArray:
         """A copy of the true states ``[x, ẋ, θ, θ̇]`` of every row, ``(num_envs, 4)`` float64."""
-        return self._states.copy()
+        return np.ascontiguousarray(self._states.T)
 
     @property
     def rider_masses(self) -> FloatArray:
@@ -398,7 +397,12 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         if seed is None:
             raise TypeError("seed_generator needs an int, got None")
         self._seed(seed)
+        self._disown()
+
+    def _disown(self) -> None:
+        """Every row draws from the shared generator again."""
         self._own = [None] * self.num_envs
+        self._owned[:] = False
 
     def _seed(self, seed: int | None) -> None:
         if seed is None:
@@ -421,13 +425,15 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         Rows of the shared generator draw in one batch (starts, then their reset noise); a row with
         its own generator draws alone, as the single env does (its start, then its reset noise).
         """
-        shared = [j for j, i in enumerate(rows.tolist()) if self._own[i] is None]
-        if shared:
+        owned = self._owned[rows]
+        shared = np.flatnonzero(~owned) if owned.any() else None  # None: every row draws from the shared one
+        if shared is None or len(shared):
             rng = self._generator()
-            sub = rows[shared] if len(shared) < len(rows) else rows
-            self._install(sub, draw_starts(self.config, rng, [options[j] for j in shared]))
+            sub = rows if shared is None else rows[shared]
+            picked = options if shared is None else [options[j] for j in shared.tolist()]
+            self._install(sub, draw_starts(self.config, rng, picked))
             self._observe_reset(sub, rng)
-        if len(shared) < len(rows):
+        if shared is not None:
             for j, i in enumerate(rows.tolist()):
                 own = self._own[i]
                 if own is not None:
@@ -436,7 +442,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
                     self._observe_reset(one, own)
 
     def _install(self, rows: NDArray[np.int64], start: Starts) -> None:
-        self._states[rows] = start.states
+        self._states[:, rows] = start.states.T
         self._masses[rows] = start.masses
         self._k[rows] = 0
         self._mass_stepped[rows] = False
@@ -449,11 +455,15 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             self._mixtures = grown
         self._mixtures[rows, :, :width] = start.mixtures
         self._counts[rows] = np.maximum(start.counts, 1)
-        index = np.full(len(rows), -1, dtype=np.int64)
-        for j, ref in enumerate(start.references):
-            if ref is not None:
-                index[j] = self._tables.index(ref)
-        self._ref_index[rows] = index
+        first = start.references[0]
+        if all(ref is first for ref in start.references):  # one reference (or none) for every row
+            self._ref_index[rows] = -1 if first is None else self._tables.index(first)
+        else:
+            index = np.full(len(rows), -1, dtype=np.int64)
+            for j, ref in enumerate(start.references):
+                if ref is not None:
+                    index[j] = self._tables.index(ref)
+            self._ref_index[rows] = index
         if len(self._tables) > 4 * self.num_envs + 64:  # references passed per reset pile up
             self._ref_index = self._tables.compact(self._ref_index)
         if isinstance(self.pushes, RandomPushes):
@@ -478,7 +488,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         if not self._noisy:
             return self._no_noise
         n, d = self.num_envs, self._meas_dim
-        owned = np.array([g is not None for g in self._own], dtype=np.bool_) if any(self._own) else None
+        owned = self._owned if self._owned.any() else None
         if owned is None and not any_reset:
             return self._generator().normal(0.0, 1.0, size=(n, d))
         z = np.zeros((n, d))
@@ -491,11 +501,12 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         return z
 
     def _reset_cost(self, rows: NDArray[np.int64], out: FloatArray) -> None:
-        """Cost terms of the reset states of ``rows`` (action 0) into ``out[rows, :5]``; nothing applied."""
-        cost = self.weights.terms(self._states[rows], self._r_now[rows], self._rd_now[rows], 0.0)
-        for j, key in enumerate(COST_KEYS):
-            out[rows, j] = cost[key]
-        out[rows, 5:] = 0.0
+        """Cost terms of the reset states of ``rows`` (action 0) into their ``out`` columns; nothing applied."""
+        s = self._states[:, rows]
+        rates = cost_rates(s[0], s[1], s[2], s[3], self._r_now[rows], self._rd_now[rows], 0.0, self.weights.vector)
+        for j, rate in enumerate(rates):
+            out[j, rows] = rate
+        out[N_COST:, rows] = 0.0
 
     def _pushes(self, active: BoolArray) -> FloatArray:
         if self.pushes is None:
@@ -531,9 +542,9 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             "rider_mass": self._masses,
             "reference": self._r_now,
             "reference_rate": self._rd_now,
-            "state": self._states,
-            "force": out[:, 7],
-            "push": out[:, 8],
+            "state": self._states.T,
+            "force": out[FORCE],
+            "push": out[PUSH],
         }
-        cost = {key: out[:, j] for j, key in enumerate(COST_KEYS)}
+        cost = {key: out[j] for j, key in enumerate(COST_TERMS)}
         return vector_info(rows, self.num_envs, self._all, columns, cost)

@@ -13,10 +13,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["COST_KEYS", "add_final", "vector_info"]
+from segway_env.cost import COST_TERMS
 
-#: The cost-rate terms of ``info["cost"]`` (the kernel's output columns 0-4, in this order).
-COST_KEYS = ("position", "velocity", "tilt", "tilt_rate", "effort")
+__all__ = ["add_final", "vector_info"]
 
 
 def vector_info(
@@ -51,7 +50,7 @@ def vector_info(
         info[key] = pick(value)
         info[f"_{key}"] = mask
     cost_info: dict[str, Any] = {}
-    for key in COST_KEYS:
+    for key in COST_TERMS:
         cost_info[key] = pick(cost[key])
         cost_info[f"_{key}"] = mask
     info["cost"] = cost_info
