@@ -83,11 +83,10 @@ from segway_env.trig import sincos
 __all__ = [
     "CHUNK_ROWS",
     "compile_seconds",
+    "install_rows",
     "mixture_table",
-    "observe_rows",
     "observe_single",
     "period",
-    "reference_rows",
     "rk4_row",
     "step_rows",
     "step_rows_serial",
@@ -275,14 +274,6 @@ def observe_single(s: Any, noise: Any, std: Any, r: float, rd: float, high: Any,
     )
 
 
-@_compiled
-def observe_rows(rows: Any, states: Any, noise: Any, std: Any, r: Any, rd: Any, high: Any, obs: Any) -> None:
-    """Observation of row ``i = rows[j]`` (states ``(4, n)``) with noise ``noise[j]`` and reference ``r[i], rd[i]``."""
-    for j in range(rows.shape[0]):
-        i = rows[j]
-        _write_obs(states[0, i], states[1, i], states[2, i], states[3, i], noise, j, std, r[i], rd[i], high, obs, i)
-
-
 @_inline
 def _reference(
     i: int, t: float, kk: int, ref_index: Any, tables_r: Any, tables_rd: Any, mixtures: Any, counts: Any
@@ -296,14 +287,39 @@ def _reference(
 
 
 @_compiled
-def reference_rows(
-    rows: Any, k: Any, times: Any, ref_index: Any, tables_r: Any, tables_rd: Any, mixtures: Any, counts: Any,
-    r: Any, rd: Any,
+def install_rows(
+    rows: Any, states0: Any, masses0: Any, mix0: Any, counts0: Any, index: Any, states: Any, masses: Any, k: Any,
+    mass_stepped: Any, delay: Any, mixtures: Any, counts: Any, ref_index: Any, times: Any, tables_r: Any,
+    tables_rd: Any, r_now: Any, rd_now: Any, noise: Any, std: Any, high: Any, obs: Any, c: Any, out: Any,
 ) -> None:  # fmt: skip
-    """``r[i], rd[i]`` at ``times[k[i]]`` for each of ``rows`` (table or mixture, as :func:`step_rows`)."""
+    """Install new episodes on ``rows`` of the vector env's arrays (the arguments of :func:`step_rows`).
+
+    Row ``i = rows[j]`` gets the state ``states0[j]``, the rider mass ``masses0[j]``, step 0, an
+    empty delay line, the mixture ``mix0[j]`` (``counts0[j]`` segments) or the reference table
+    ``index[j] >= 0``, its reference at ``t = 0``, its observation with noise ``noise[j]``, and in
+    ``out`` the cost terms of that state at action 0 (the other outputs 0).
+    """
+    kc = _constants(c)
     for j in range(rows.shape[0]):
         i = rows[j]
-        r[i], rd[i] = _reference(i, times[k[i]], k[i], ref_index, tables_r, tables_rd, mixtures, counts)
+        for q in range(4):
+            states[q, i] = states0[j, q]
+        masses[i], k[i], mass_stepped[i] = masses0[j], 0, False
+        for q in range(delay.shape[1]):
+            delay[i, q] = 0.0
+        for q in range(mix0.shape[1]):
+            for col in range(mix0.shape[2]):
+                mixtures[i, q, col] = mix0[j, q, col]
+        counts[i], ref_index[i] = counts0[j], index[j]
+        r, rd = _reference(i, times[0], 0, ref_index, tables_r, tables_rd, mixtures, counts)
+        r_now[i], rd_now[i] = r, rd
+        x, v, th, w = states[0, i], states[1, i], states[2, i], states[3, i]
+        _write_obs(x, v, th, w, noise, j, std, r, rd, high, obs, i)
+        rates = cost_rates(x, v, th, w, r, rd, 0.0, kc.weights)
+        for q in range(N_COST):
+            out[q, i] = rates[q]
+        for q in range(N_COST, out.shape[0]):
+            out[q, i] = 0.0
 
 
 @_inline
@@ -419,11 +435,10 @@ step_rows = numba.njit(cache=True, parallel=True, error_model="numpy")(_step_row
 step_rows_serial = numba.njit(cache=True, error_model="numpy")(_step_rows)
 _KERNELS = (
     _step_chunk,
+    install_rows,
     mixture_table,
     step_single,
     observe_single,
-    observe_rows,
-    reference_rows,
     step_rows,
     step_rows_serial,
 )
@@ -474,8 +489,11 @@ def warm_up() -> float:
     observe_single(np.zeros(4), z[0], std, 0.0, 0.0, high, obs[0])
     one, mix, zero = np.zeros(1, dtype=np.int64), np.zeros((1, 4, 1)), np.zeros(1)
     mixture_table(np.zeros(2), mix[0], 1)
-    observe_rows(one, states, z, std, zero, zero, high, obs)
-    reference_rows(one, one, np.zeros(2), one - 1, np.zeros((1, 2)), np.zeros((1, 2)), mix, one + 1, zero, zero)
+    install_rows(
+        one, np.zeros((1, 4)), np.ones(1), mix, one + 1, one - 1, states, np.ones(1), one.copy(), np.zeros(1, np.bool_),
+        np.zeros((1, 0)), mix.copy(), one + 1, one - 1, np.zeros(2), np.zeros((1, 2)), np.zeros((1, 2)), zero, zero,
+        z, std, high, obs, c, out,
+    )  # fmt: skip
     for rows_kernel in (step_rows, step_rows_serial):
         rows_kernel(
             zero, np.ones(1, dtype=np.bool_), states, np.ones(1), zero, one, zero, zero, np.zeros((1, 0)), 0,

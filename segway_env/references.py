@@ -223,12 +223,15 @@ def sample_mixtures(
             if start >= horizon:
                 return one, np.array([j + 1], dtype=np.int64)
             j += 1
+    # One draw of the five (k, S) blocks; low + (high - low) * u is Generator.uniform's own arithmetic,
+    # so these are the numbers of five uniform() / random() calls, in that order, at a fifth of the calls.
+    u = rng.random(size=(5, k, cols))
     mix = np.empty((k, 4, cols))
-    mix[:, 1] = rng.uniform(-max_level, max_level, size=(k, cols))
-    is_sine = rng.random(size=(k, cols)) < sine_probability
-    mix[:, 2] = np.where(is_sine, rng.uniform(0.0, max_amplitude, size=(k, cols)), 0.0)
-    mix[:, 3] = rng.uniform(omega_range[0], omega_range[1], size=(k, cols))
-    lengths = rng.uniform(lo, hi, size=(k, cols))
+    mix[:, 1] = -max_level + (max_level - -max_level) * u[0]
+    is_sine = u[1] < sine_probability
+    mix[:, 2] = np.where(is_sine, 0.0 + (max_amplitude - 0.0) * u[2], 0.0)
+    mix[:, 3] = omega_range[0] + (omega_range[1] - omega_range[0]) * u[3]
+    lengths = lo + (hi - lo) * u[4]
     mix[:, 0, 0] = 0.0
     mix[:, 0, 1:] = np.cumsum(lengths[:, :-1], axis=1)
     counts = np.count_nonzero(mix[:, 0] < horizon, axis=1).astype(np.int64)

@@ -52,10 +52,10 @@ from numpy.typing import NDArray
 
 from segway_env import kernel
 from segway_env.config import ConfigView, EnvConfig
-from segway_env.cost import COST_TERMS, cost_rates
+from segway_env.cost import COST_TERMS
 from segway_env.disturbances import PushSchedule, RandomPushes
 from segway_env.episode import ReferenceTables, Starts, check_options, draw_starts, fixed_push_table
-from segway_env.layout import FELL, FORCE, N_COST, OUTPUTS, PUSH, REWARD, constants
+from segway_env.layout import FELL, FORCE, OUTPUTS, PUSH, REWARD, constants
 from segway_env.threads import KernelThreads
 from segway_env.vector_info import add_final, vector_info
 
@@ -274,11 +274,10 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             if seed is not None:
                 self._own[i], _ = seeding.np_random(int(seed))
                 self._owned[i] = True
-        self._start(rows, parsed)
+        out = np.zeros((len(OUTPUTS), self.num_envs))
+        self._start(rows, parsed, out)
         self._started = True
         self._autoreset[rows] = False
-        out = np.zeros((len(OUTPUTS), self.num_envs))
-        self._reset_cost(rows, out)
         return self._obs.copy(), self._info(rows, out)
 
     def step(self, actions: NDArray[np.float32]) -> tuple[ObsArray, FloatArray, BoolArray, BoolArray, dict[str, Any]]:
@@ -338,8 +337,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             to_reset = done
         if to_reset.any():
             rr = np.flatnonzero(to_reset)
-            self._start(rr, [{}] * len(rr))
-            self._reset_cost(rr, out)
+            self._start(rr, [{}] * len(rr), out)
         info = self._info(self._rows, out)
         if final is not None:
             add_final(info, final["rows"], final["obs"], final["info"], self.num_envs)
@@ -419,8 +417,8 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             raise RuntimeError("call reset() before step()")
         return self._rng
 
-    def _start(self, rows: NDArray[np.int64], options: list[dict[str, Any]]) -> None:
-        """Draw and install new episodes on ``rows``; write their reset observations.
+    def _start(self, rows: NDArray[np.int64], options: list[dict[str, Any]], out: FloatArray) -> None:
+        """Draw and install new episodes on ``rows``: state, reference, reset observation, cost terms in ``out``.
 
         Rows of the shared generator draw in one batch (starts, then their reset noise); a row with
         its own generator draws alone, as the single env does (its start, then its reset noise).
@@ -431,57 +429,42 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             rng = self._generator()
             sub = rows if shared is None else rows[shared]
             picked = options if shared is None else [options[j] for j in shared.tolist()]
-            self._install(sub, draw_starts(self.config, rng, picked))
-            self._observe_reset(sub, rng)
+            self._install(sub, draw_starts(self.config, rng, picked), rng, out)
         if shared is not None:
             for j, i in enumerate(rows.tolist()):
                 own = self._own[i]
                 if own is not None:
-                    one = rows[j : j + 1]
-                    self._install(one, draw_starts(self.config, own, [options[j]]))
-                    self._observe_reset(one, own)
+                    self._install(rows[j : j + 1], draw_starts(self.config, own, [options[j]]), own, out)
 
-    def _install(self, rows: NDArray[np.int64], start: Starts) -> None:
-        self._states[:, rows] = start.states.T
-        self._masses[rows] = start.masses
-        self._k[rows] = 0
-        self._mass_stepped[rows] = False
-        if self.actuation_delay:
-            self._delay[rows] = 0.0
+    def _install(self, rows: NDArray[np.int64], start: Starts, rng: np.random.Generator, out: FloatArray) -> None:
+        """Install ``start`` on ``rows`` (then draw their reset noise from ``rng``), in one compiled call."""
         width = start.mixtures.shape[2]
         if width > self._mixtures.shape[2]:
             grown = np.zeros((self.num_envs, 4, width))
             grown[:, :, : self._mixtures.shape[2]] = self._mixtures
             self._mixtures = grown
-        self._mixtures[rows, :, :width] = start.mixtures
-        self._counts[rows] = np.maximum(start.counts, 1)
         first = start.references[0]
-        if all(ref is first for ref in start.references):  # one reference (or none) for every row
-            self._ref_index[rows] = -1 if first is None else self._tables.index(first)
-        else:
+        if first is None and start.references.count(None) == len(rows):  # every row has its mixture
             index = np.full(len(rows), -1, dtype=np.int64)
-            for j, ref in enumerate(start.references):
-                if ref is not None:
-                    index[j] = self._tables.index(ref)
-            self._ref_index[rows] = index
-        if len(self._tables) > 4 * self.num_envs + 64:  # references passed per reset pile up
-            self._ref_index = self._tables.compact(self._ref_index)
+        elif all(ref is first for ref in start.references):  # one reference for every row
+            index = np.full(len(rows), self._tables.index(first), dtype=np.int64)  # type: ignore[arg-type]
+        else:
+            index = np.array([-1 if ref is None else self._tables.index(ref) for ref in start.references])
         if isinstance(self.pushes, RandomPushes):
             for j, i in enumerate(rows.tolist()):
                 self._schedules[i] = start.schedules[j]
             self._push_force[rows] = 0.0
             self._push_until[rows] = -np.inf
+        noise = rng.normal(0.0, 1.0, size=(len(rows), self._meas_dim)) if self._noisy else self._no_noise
         tables = self._tables
-        kernel.reference_rows(
-            rows, self._k, tables.times, self._ref_index, tables.r, tables.rd, self._mixtures, self._counts,
-            self._r_now, self._rd_now,
+        kernel.install_rows(
+            rows, start.states, start.masses, start.mixtures, np.maximum(start.counts, 1), index, self._states,
+            self._masses, self._k, self._mass_stepped, self._delay, self._mixtures, self._counts, self._ref_index,
+            tables.times, tables.r, tables.rd, self._r_now, self._rd_now, noise, self.config.noise_std,
+            self._obs_high, self._obs, self._c, out,
         )  # fmt: skip
-
-    def _observe_reset(self, rows: NDArray[np.int64], rng: np.random.Generator) -> None:
-        z = rng.normal(0.0, 1.0, size=(len(rows), self._meas_dim)) if self._noisy else self._no_noise[: len(rows)]
-        kernel.observe_rows(
-            rows, self._states, z, self.config.noise_std, self._r_now, self._rd_now, self._obs_high, self._obs,
-        )  # fmt: skip
+        if len(self._tables) > 4 * self.num_envs + 64:  # references passed per reset pile up
+            self._ref_index = self._tables.compact(self._ref_index)
 
     def _step_noise(self, active: BoolArray, any_reset: bool) -> FloatArray:
         """The observation noise of the stepping rows (shared generator in one draw, own ones row by row)."""
@@ -499,14 +482,6 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             for i in np.flatnonzero(active & owned).tolist():  # standard_normal: normal(0, 1)'s numbers, faster
                 cast(np.random.Generator, self._own[i]).standard_normal(out=z[i])
         return z
-
-    def _reset_cost(self, rows: NDArray[np.int64], out: FloatArray) -> None:
-        """Cost terms of the reset states of ``rows`` (action 0) into their ``out`` columns; nothing applied."""
-        s = self._states[:, rows]
-        rates = cost_rates(s[0], s[1], s[2], s[3], self._r_now[rows], self._rd_now[rows], 0.0, self.weights.vector)
-        for j, rate in enumerate(rates):
-            out[j, rows] = rate
-        out[N_COST:, rows] = 0.0
 
     def _pushes(self, active: BoolArray) -> FloatArray:
         if self.pushes is None:

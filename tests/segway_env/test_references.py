@@ -87,3 +87,20 @@ def test_validation() -> None:
         StepReference(amplitude=float("nan"))
     with pytest.raises(ValueError, match="starts must begin at 0 and increase"):
         MixtureReference((0.0, 0.0), (0.0, 1.0), (0.0, 0.0), (1.0, 1.0))
+
+
+def test_batched_mixtures_keep_the_draw_order_of_five_uniform_calls() -> None:
+    """k > 1: levels, coin flips, amplitudes, omegas, lengths, each one (k, S) block, as five Generator calls draw them."""
+    from segway_env.references import sample_mixtures
+
+    k, cols = 40, 5
+    mix, counts = sample_mixtures(np.random.default_rng(9), k, horizon=10.0)
+    rng = np.random.default_rng(9)
+    levels = rng.uniform(-1.5, 1.5, size=(k, cols))
+    sine = rng.random(size=(k, cols)) < 0.5
+    amps = np.where(sine, rng.uniform(0.0, 0.75, size=(k, cols)), 0.0)
+    omegas = rng.uniform(0.2, 2.0, size=(k, cols))
+    lengths = rng.uniform(2.0, 5.0, size=(k, cols))
+    assert np.array_equal(mix[:, 1], levels) and np.array_equal(mix[:, 2], amps) and np.array_equal(mix[:, 3], omegas)
+    assert np.array_equal(mix[:, 0, 1:], np.cumsum(lengths[:, :-1], axis=1))
+    assert counts.tolist() == np.count_nonzero(mix[:, 0] < 10.0, axis=1).tolist()
