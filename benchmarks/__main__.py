@@ -14,7 +14,9 @@ from benchmarks.suite import (
     machine_info,
     measure_compile,
     measure_leaderboard,
+    measure_resets,
     measure_single,
+    measure_under_load,
     measure_vector,
 )
 from benchmarks.training import measure_training
@@ -29,6 +31,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--no-leaderboard", action="store_true", help="skip the segway-leaderboard wall-time measurement"
     )
     parser.add_argument("--no-mpc", action="store_true", help="skip the MPC solve-time measurement")
+    parser.add_argument("--no-load", action="store_true", help="skip the measurement with a busy process per core")
     parser.add_argument(
         "--leaderboard-timeout", type=float, default=150.0, help="stop segway-leaderboard after this many s"
     )
@@ -47,6 +50,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         single = measure_single(steps=200, rounds=1)
         log("vector env (quick)")
         vector = measure_vector(sizes=(1, 8), env_steps=400, sync_env_steps=200, rounds=1)
+        log("episode starts (quick)")
+        resets = measure_resets(num_envs=64, steps=20)
         log("PPO and SAC (quick)")
         training = measure_training(sizes=(2,), ppo_steps=256, sac_steps=128, rounds=1)
     else:
@@ -54,8 +59,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         single = measure_single()
         log("vector env")
         vector = measure_vector()
+        log("episode starts")
+        resets = measure_resets()
         log("PPO and SAC")
         training = measure_training()
+    load = None
+    if not args.no_load:
+        log("vector env with a busy process per core")
+        load = measure_under_load(num_envs=256, env_steps=2_000, rounds=1) if args.quick else measure_under_load()
     mpc: MPCSolveResult | None = None
     if not args.no_mpc:
         log("MPC solve time (tilt scenario)")
@@ -70,7 +81,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     machine["load_end"] = _load()
     command = "python -m benchmarks" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip()
     text = render(
-        Results(machine, single, vector, training, compile_s, board, command.strip(), time.perf_counter() - start, mpc)
+        Results(
+            machine,
+            single,
+            vector,
+            training,
+            compile_s,
+            board,
+            command.strip(),
+            time.perf_counter() - start,
+            mpc,
+            resets,
+            load,
+        )
     )
     print(text)
     write_atomic(args.output, text + "\n")

@@ -10,12 +10,15 @@ from typing import Any
 
 from benchmarks.mpc import MPCSolveResult
 from benchmarks.suite import (
+    LOAD_NAMES,
     RHS_NAME,
     RK4_NAME,
     SCALAR_NAME,
     SINGLE_IDS,
     VECTOR_NAMES,
     LeaderboardResult,
+    LoadResult,
+    ResetResult,
     SingleResult,
     VectorResult,
 )
@@ -27,6 +30,10 @@ __all__ = ["Results", "render", "write_atomic"]
 SINGLE_TARGET = 1.0
 #: Target of the issue: ``SegwayVectorEnv`` / ``CartPoleVectorEnv`` env-steps per second at 4096 envs.
 VECTOR_TARGET = 1.0
+#: Target under load (a busy process per core): ``SegwayVectorEnv`` (default threads) / ``CartPoleVectorEnv``.
+LOAD_TARGET = 0.5
+#: Target: share of the step time spent starting episodes, 4096 envs, random actions.
+RESET_TARGET = 0.10
 
 
 @dataclass(frozen=True)
@@ -42,6 +49,8 @@ class Results:
     command: str
     wall_s: float
     mpc: MPCSolveResult | None = None
+    resets: ResetResult | None = None
+    load: LoadResult | None = None
 
 
 def _fmt_rate(value: float | None) -> str:
@@ -105,19 +114,21 @@ def render(res: Results) -> str:
         "",
     ]
     v = res.vector
-    cp, r1, q1, ra, qa, sync, alone = VECTOR_NAMES
+    cp, r1, q1, ra, qa, rauto, sync, alone = VECTOR_NAMES
     lines += [
-        f"## Vector env: env-steps per second (median of {v.rounds} rounds; numba threads: 1 and all = {v.threads})",
+        f"## Vector env: env-steps per second (median of {v.rounds} rounds; `threads=1`, `threads={v.threads}` "
+        "and the default `threads='auto'`)",
         "",
         "| envs | CartPoleVectorEnv | Segway random, 1 thread | ratio | Segway LQR, 1 thread | ratio "
         f"| Segway random, {v.threads} threads | ratio | Segway LQR, {v.threads} threads | ratio "
-        "| SyncVectorEnv of Segway-v0 | step kernel alone | ratio |",
-        "|-----:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|",
+        "| Segway random, auto | ratio | SyncVectorEnv of Segway-v0 | step kernel alone | ratio |",
+        "|-----:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:"
+        "|------:|------:|",
     ]
     for n in v.sizes:
         c = v.sps[cp][n]
         cells = [f"| {n} | {_fmt_rate(c)}"]
-        for name in (r1, q1, ra, qa):
+        for name in (r1, q1, ra, qa, rauto):
             cells.append(f"{_fmt_rate(v.sps[name][n])} | {_ratio(v.sps[name][n], c)}")
         cells.append(_fmt_rate(v.sps[sync][n]))
         cells.append(f"{_fmt_rate(v.sps[alone][n])} | {_ratio(v.sps[alone][n], c)} |")
@@ -159,29 +170,79 @@ def render(res: Results) -> str:
         "",
     ]
     lines += _mpc_lines(res.mpc)
+    lines += _reset_lines(res.resets) + _load_lines(res.load)
     single_ratio = single["Segway-v0"] / cart
     big = max(v.sizes)
     c_big = v.sps[cp][big]
     best_r = max(v.sps[r1][big] or 0.0, v.sps[ra][big] or 0.0)
     best_q = max(v.sps[q1][big] or 0.0, v.sps[qa][big] or 0.0)
+    auto_r = v.sps[rauto][big] or 0.0
     lines += [
         "## Targets",
         "",
         f"- Single step no slower than CartPole-v1 (ratio <= {SINGLE_TARGET}): measured {single_ratio:.2f}, "
         f"{_verdict(single_ratio <= SINGLE_TARGET)}.",
-        f"- Vector env at {big} envs at least as fast as CartPoleVectorEnv (ratio >= {VECTOR_TARGET}, best thread "
-        f"count): measured {_ratio(best_r, c_big)} with random actions, {_ratio(best_q, c_big)} with LQR actions, "
-        f"{_verdict(min(best_r, best_q) / (c_big or 1.0) >= VECTOR_TARGET)}.",
+        f"- Vector env at {big} envs at least as fast as CartPoleVectorEnv (ratio >= {VECTOR_TARGET}): default "
+        f"threads {_ratio(auto_r, c_big)} with random actions; best thread count {_ratio(best_r, c_big)} random, "
+        f"{_ratio(best_q, c_big)} LQR; {_verdict(auto_r / (c_big or 1.0) >= VECTOR_TARGET)}.",
+    ]
+    if res.resets is not None:
+        r = res.resets
+        lines.append(
+            f"- Episode starts at most {RESET_TARGET:.0%} of the step time ({r.num_envs} envs, random actions): "
+            f"measured {r.share:.1%}, {_verdict(r.share <= RESET_TARGET)}."
+        )
+    if res.load is not None:
+        ld = res.load
+        cart_l, auto_l, one_l, _ = (ld.sps[name] for name in LOAD_NAMES)
+        ok = auto_l >= 0.95 * one_l and auto_l >= LOAD_TARGET * cart_l
+        lines.append(
+            f"- Under load ({ld.busy} busy processes): default threads at least its one-thread speed (within the "
+            f"rounds' 5 % noise) and >= {LOAD_TARGET}x CartPoleVectorEnv: {auto_l / one_l:.2f}x its one-thread "
+            f"speed, {auto_l / cart_l:.3f}x CartPoleVectorEnv, {_verdict(ok)}."
+        )
+    lines += [
         "",
-        f"What is left: the step kernel alone reaches {_ratio(v.sps[alone][big], c_big)} of CartPoleVectorEnv at "
-        f"{big} envs on one thread. CartPole integrates one explicit Euler step (one `sin`, one `cos` per row, "
-        "vectorised by numpy); `Segway-v0` integrates RK4: four evaluations of the equations per row and step, "
-        "each with a libm `sin` and `cos` and the 2x2 mass-matrix solve (two divisions), plus the reference "
-        "of the next step. The per-step Python around the kernel (action check, batched draws of episode "
-        "starts, `info` arrays) is the difference between the kernel-alone and the env columns.",
+        f"The step kernel alone reaches {_ratio(v.sps[alone][big], c_big)} of CartPoleVectorEnv at {big} envs on "
+        "one thread; the per-step Python around it (action check, batched episode starts, `info` arrays) is the "
+        "difference between the kernel-alone and the env columns.",
         "",
     ]
     return "\n".join(lines)
+
+
+def _reset_lines(r: ResetResult | None) -> list[str]:
+    if r is None:
+        return []
+    return [
+        f"## Episode starts: share of the step time ({r.num_envs} envs, random actions, `threads=1`, {r.steps} steps)",
+        "",
+        "| ms / step | of which episode starts | share | rows started per step |",
+        "|---:|---:|---:|---:|",
+        f"| {r.step_ms:.3f} | {r.reset_ms:.3f} | {r.share:.1%} | {r.resets_per_step:.1f} |",
+        "",
+        "Episode starts: the batched draws (`segway_env.episode.draw_starts`) and one compiled install "
+        "(`segway_env.kernel.install_rows`) per step.",
+        "",
+    ]
+
+
+def _load_lines(ld: LoadResult | None) -> list[str]:
+    if ld is None:
+        return ["## Under load", "", "Not measured in this run (`--no-load`).", ""]
+    cart = ld.sps[LOAD_NAMES[0]]
+    cells = " | ".join(f"{_fmt_rate(ld.sps[name])} ({ld.sps[name] / cart:.3f})" for name in LOAD_NAMES)
+    return [
+        f"## Under load: {ld.busy} busy processes, one per core ({ld.num_envs} envs, random actions, median of "
+        f"{ld.rounds} rounds; load average at the end {ld.load})",
+        "",
+        "| " + " | ".join(LOAD_NAMES) + " |",
+        "|" + "---:|" * len(LOAD_NAMES),
+        f"| {cells} |",
+        "",
+        "Env-steps per second (ratio to CartPoleVectorEnv under the same load).",
+        "",
+    ]
 
 
 def _mpc_lines(mpc: MPCSolveResult | None) -> list[str]:

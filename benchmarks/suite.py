@@ -30,14 +30,19 @@ import segway_env  # noqa: F401 - registers the ids
 from segway_env.dynamics import linearize
 
 __all__ = [
+    "LOAD_NAMES",
     "LeaderboardResult",
+    "LoadResult",
+    "ResetResult",
     "SingleResult",
     "VectorResult",
     "lqr_gain",
     "machine_info",
     "measure_compile",
     "measure_leaderboard",
+    "measure_resets",
     "measure_single",
+    "measure_under_load",
     "measure_vector",
 ]
 
@@ -200,23 +205,10 @@ def _replay_runner(envs: Any, actions: list[np.ndarray], steps: int) -> Callable
     return run
 
 
-def _threads(count: int, run: Callable[[], float]) -> Callable[[], float]:
-    """``run`` with numba's thread count set to ``count`` (and restored) around it."""
-    import numba
-
-    def timed() -> float:
-        before = numba.get_num_threads()
-        numba.set_num_threads(count)
-        try:
-            return run()
-        finally:
-            numba.set_num_threads(before)
-
-    return timed
-
-
-def _segway_vector_runner(num_envs: int, steps: int, seed: int, policy: str) -> Callable[[], float]:
-    envs = gym.make_vec("Segway-v0", num_envs=num_envs)
+def _segway_vector_runner(
+    num_envs: int, steps: int, seed: int, policy: str, threads: int | str = "auto"
+) -> Callable[[], float]:
+    envs = gym.make_vec("Segway-v0", num_envs=num_envs, threads=threads)
     obs, _ = envs.reset(seed=seed)
     rng = np.random.default_rng(seed)
     actions = [rng.uniform(-1.0, 1.0, size=(num_envs, 1)).astype(np.float32) for _ in range(16)]
@@ -282,6 +274,7 @@ VECTOR_NAMES = (
     "SegwayVectorEnv (LQR, 1 thread)",
     "SegwayVectorEnv (random, all threads)",
     "SegwayVectorEnv (LQR, all threads)",
+    "SegwayVectorEnv (random, threads='auto')",
     "SyncVectorEnv Segway-v0",
     "step kernel alone (1 thread)",
 )
@@ -296,8 +289,9 @@ def measure_vector(
 ) -> VectorResult:
     """Env-steps/s of ``CartPoleVectorEnv``, ``SegwayVectorEnv`` (random and LQR actions), ``SyncVectorEnv``.
 
-    ``SegwayVectorEnv`` runs with numba on one thread and on all of them (``NUMBA_NUM_THREADS``);
-    also the row-steps/s of the compiled step alone on the same batch (what the physics costs).
+    ``SegwayVectorEnv`` runs with ``threads=1``, ``threads=NUMBA_NUM_THREADS`` and the default
+    ``threads="auto"`` (:mod:`segway_env.threads`); also the row-steps/s of the compiled step
+    alone on the same batch (what the physics costs).
 
     ``env_steps`` (``sync_env_steps`` for the much slower ``SyncVectorEnv``) env-steps per round
     and contender, at least 30 batch steps. Random actions make a Segway rider fall within about
@@ -313,19 +307,119 @@ def measure_vector(
     sps: dict[str, dict[int, float | None]] = {name: {} for name in VECTOR_NAMES}
     for n in sizes:
         steps = _steps_for(n, env_steps, least=30)
-        cart, rand1, lqr1, rand_all, lqr_all, sync, alone = VECTOR_NAMES
+        cart, rand1, lqr1, rand_all, lqr_all, rand_auto, sync, alone = VECTOR_NAMES
         contenders = {
             cart: _cartpole_vector_runner(n, steps, seed),
-            rand1: _threads(1, _segway_vector_runner(n, steps, seed, "random")),
-            lqr1: _threads(1, _segway_vector_runner(n, steps, seed, "lqr")),
-            rand_all: _threads(every, _segway_vector_runner(n, steps, seed, "random")),
-            lqr_all: _threads(every, _segway_vector_runner(n, steps, seed, "lqr")),
+            rand1: _segway_vector_runner(n, steps, seed, "random", 1),
+            lqr1: _segway_vector_runner(n, steps, seed, "lqr", 1),
+            rand_all: _segway_vector_runner(n, steps, seed, "random", every),
+            lqr_all: _segway_vector_runner(n, steps, seed, "lqr", every),
+            rand_auto: _segway_vector_runner(n, steps, seed, "random"),
             sync: _sync_vector_runner(n, _steps_for(n, sync_env_steps, least=1), seed),
             alone: _kernel_runner(n, steps, seed),
         }
         for name, rate in _median_of_rounds(rounds, contenders).items():
             sps[name][n] = rate
     return VectorResult(sizes, sps, rounds, threads=every)
+
+
+# ---------------------------------------------------------------------- resets, and a busy machine
+@dataclass(frozen=True)
+class ResetResult:
+    """Share of the step time spent starting episodes (``SegwayVectorEnv._start``), random actions."""
+
+    num_envs: int
+    steps: int
+    step_ms: float
+    reset_ms: float
+    resets_per_step: float
+
+    @property
+    def share(self) -> float:
+        """``reset_ms / step_ms``."""
+        return self.reset_ms / self.step_ms
+
+
+def measure_resets(num_envs: int = 4096, steps: int = 600, seed: int = 0) -> ResetResult:
+    """Time ``steps`` random-action steps of ``SegwayVectorEnv`` (``threads=1``) and, within them, its episode starts.
+
+    The env's ``_start`` (draws, install, reset observation and cost) is wrapped by a timer on
+    the instance; rows reset per step are counted from the ``terminated | truncated`` flags.
+    """
+    _check_positive_int("num_envs", num_envs)
+    _check_positive_int("steps", steps)
+    envs: Any = gym.make_vec("Segway-v0", num_envs=num_envs, threads=1).unwrapped
+    envs.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    actions = [rng.uniform(-1.0, 1.0, size=(num_envs, 1)).astype(np.float32) for _ in range(16)]
+    spent = [0.0]
+    start_rows = envs._start
+
+    def timed_start(*args: Any) -> None:
+        t0 = time.perf_counter()
+        start_rows(*args)
+        spent[0] += time.perf_counter() - t0
+
+    for t in range(50):  # into the steady state of falls and restarts
+        envs.step(actions[t % 16])
+    envs._start = timed_start
+    done = 0
+    t0 = time.perf_counter()
+    for t in range(steps):
+        _, _, terminated, truncated, _ = envs.step(actions[t % 16])
+        done += int(np.count_nonzero(terminated | truncated))
+    total = time.perf_counter() - t0
+    return ResetResult(num_envs, steps, total / steps * 1e3, spent[0] / steps * 1e3, done / steps)
+
+
+@dataclass(frozen=True)
+class LoadResult:
+    """Env-steps/s at one batch size while ``busy`` processes spin, one per core (``None``: not measured)."""
+
+    num_envs: int
+    busy: int
+    load: str
+    sps: dict[str, float]
+    rounds: int
+
+
+#: The contenders of :func:`measure_under_load`.
+LOAD_NAMES = ("CartPoleVectorEnv", "Segway threads='auto'", "Segway threads=1", "Segway all threads")
+
+
+def measure_under_load(num_envs: int = 4096, env_steps: int = 400_000, rounds: int = 5, seed: int = 0) -> LoadResult:
+    """Random-action env-steps/s of ``CartPoleVectorEnv`` and ``SegwayVectorEnv`` while every core is busy.
+
+    One busy-looping Python process per core (``os.cpu_count()``) runs from before the first
+    round to the end (they are terminated in any case); the contenders are interleaved as in
+    :func:`measure_vector`. ``load`` is the load average at the end.
+    """
+    import numba
+
+    _check_positive_int("num_envs", num_envs)
+    steps = _steps_for(num_envs, env_steps, least=30)
+    every = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+    cart, auto, one, every_name = LOAD_NAMES
+    contenders = {
+        cart: _cartpole_vector_runner(num_envs, steps, seed),
+        auto: _segway_vector_runner(num_envs, steps, seed, "random"),
+        one: _segway_vector_runner(num_envs, steps, seed, "random", 1),
+        every_name: _segway_vector_runner(num_envs, steps, seed, "random", every),
+    }
+    cores = os.cpu_count() or 1
+    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(cores)]
+    try:
+        time.sleep(1.0)
+        for run in contenders.values():  # let "auto" see the busy machine before the clock runs
+            run()
+        sps = _median_of_rounds(rounds, contenders)
+        load = "/".join(f"{v:.2f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
+    finally:
+        for proc in busy:
+            proc.terminate()
+        for proc in busy:
+            proc.wait(timeout=10)
+    return LoadResult(num_envs, cores, load, sps, rounds)
 
 
 # ---------------------------------------------------------------------- compile time

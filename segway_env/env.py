@@ -285,8 +285,7 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
     def _set_reference(self, reference: Reference | None, mix: FloatArray, count: int) -> None:
         """Point the episode's reference table at ``reference`` or at the mixture ``mix`` (``count`` segments)."""
         if reference is None:
-            self._mixture = (mix, count)
-            self._reference = MixtureReference.from_array(mix, count)
+            self._mixture = (mix, count)  # evaluated by the kernel (no reference object needed)
             self._ref_r = np.zeros(len(self._times))
             self._ref_rd = np.zeros(len(self._times))
             self._ref_filled = 0

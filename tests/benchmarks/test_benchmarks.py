@@ -18,6 +18,7 @@ from benchmarks.suite import (
     VECTOR_NAMES,
     lqr_gain,
     measure_leaderboard,
+    measure_resets,
     measure_single,
     measure_vector,
 )
@@ -32,6 +33,12 @@ def test_single_and_vector_measurements_cover_every_contender() -> None:
     assert vector.sizes == (1, 3) and tuple(vector.sps) == VECTOR_NAMES and vector.threads >= 1
     for rates in vector.sps.values():
         assert set(rates) == {1, 3} and all(r is not None and r > 0 for r in rates.values())
+
+
+def test_reset_share_counts_the_episode_starts() -> None:
+    """Random actions on 64 rows for 40 steps: riders fall, so episodes start, and their time is part of the step."""
+    r = measure_resets(num_envs=64, steps=40)
+    assert r.resets_per_step > 0 and 0.0 < r.reset_ms < r.step_ms and 0.0 < r.share < 1.0
 
 
 def test_lqr_gain_keeps_the_nominal_rider_up() -> None:
@@ -71,7 +78,7 @@ def test_write_atomic_replaces_and_leaves_no_temporary(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_quick_run_writes_the_report_with_ratios(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "BENCHMARKS.md"
-    assert main(["--quick", "--no-leaderboard", "--output", str(out)]) == 0
+    assert main(["--quick", "--no-leaderboard", "--no-load", "--output", str(out)]) == 0
     text = out.read_text()
     assert text == capsys.readouterr().out
     for needle in (
@@ -83,7 +90,10 @@ def test_quick_run_writes_the_report_with_ratios(tmp_path: Path, capsys: pytest.
         "| SAC | 2 |",
         "| PPO | 2 |",
         "compile (empty cache): ",
-        "numba threads: 1 and all",
+        "the default `threads='auto'`",
+        "## Episode starts: share of the step time",
+        "## Under load\n\nNot measured in this run (`--no-load`).",
+        "Episode starts at most 10% of the step time",
         "## Targets",
         "## MPC solve time: `MPCAgent` on the `tilt v",
         "QPs solved",
