@@ -25,7 +25,9 @@ __all__ = [
     "SquareReference",
     "StepReference",
     "make_reference",
+    "mixture_columns",
     "mixture_value",
+    "mixtures_from_uniform",
     "sample_mixtures",
 ]
 
@@ -210,7 +212,7 @@ def sample_mixtures(
     lo, hi = segment_range
     if not 0 < lo <= hi:
         raise ValueError(f"segment_range must satisfy 0 < low <= high, got {segment_range}")
-    cols = max(1, math.ceil(horizon / lo))
+    cols = mixture_columns(horizon, segment_range)
     if k == 1:
         one = np.zeros((1, 4, cols + 1))  # one spare column against rounding of the accumulated starts
         j, start = 0, 0.0
@@ -223,9 +225,32 @@ def sample_mixtures(
             if start >= horizon:
                 return one, np.array([j + 1], dtype=np.int64)
             j += 1
-    # One draw of the five (k, S) blocks; low + (high - low) * u is Generator.uniform's own arithmetic,
-    # so these are the numbers of five uniform() / random() calls, in that order, at a fifth of the calls.
-    u = rng.random(size=(5, k, cols))
+    u = rng.random(size=(5, k, cols))  # one call for the five blocks: see mixtures_from_uniform
+    return mixtures_from_uniform(u, horizon, max_level, max_amplitude, omega_range, segment_range, sine_probability)
+
+
+def mixture_columns(horizon: float, segment_range: tuple[float, float] = (2.0, 5.0)) -> int:
+    """Columns ``S`` of a batch of :func:`sample_mixtures`: enough segments for any draw over ``horizon`` s."""
+    return max(1, math.ceil(horizon / segment_range[0]))
+
+
+def mixtures_from_uniform(
+    u: FloatArray,
+    horizon: float = 10.0,
+    max_level: float = 1.5,
+    max_amplitude: float = 0.75,
+    omega_range: tuple[float, float] = (0.2, 2.0),
+    segment_range: tuple[float, float] = (2.0, 5.0),
+    sine_probability: float = 0.5,
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """The batch of :func:`sample_mixtures` (``k > 1``) from its uniform numbers ``u`` of shape ``(5, k, S)``.
+
+    ``u`` holds the blocks of levels, coin flips, amplitudes, omegas and lengths, as
+    ``Generator.random`` draws them; ``low + (high - low) * u`` is ``Generator.uniform``'s own
+    arithmetic, so the result is that of five ``uniform`` / ``random`` calls of shape ``(k, S)``.
+    """
+    lo, hi = segment_range
+    _, k, cols = u.shape
     mix = np.empty((k, 4, cols))
     mix[:, 1] = -max_level + (max_level - -max_level) * u[0]
     is_sine = u[1] < sine_probability

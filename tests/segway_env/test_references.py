@@ -104,3 +104,21 @@ def test_batched_mixtures_keep_the_draw_order_of_five_uniform_calls() -> None:
     assert np.array_equal(mix[:, 1], levels) and np.array_equal(mix[:, 2], amps) and np.array_equal(mix[:, 3], omegas)
     assert np.array_equal(mix[:, 0, 1:], np.cumsum(lengths[:, :-1], axis=1))
     assert counts.tolist() == np.count_nonzero(mix[:, 0] < 10.0, axis=1).tolist()
+
+
+def test_plain_episode_starts_draw_what_the_separate_calls_draw() -> None:
+    """draw_starts of 50 plain rows (one Generator call) == uniform states, uniform masses, sample_mixtures, in order."""
+    from segway_env.config import EnvConfig
+    from segway_env.episode import draw_starts
+    from segway_env.references import sample_mixtures
+
+    config = EnvConfig()
+    rng = np.random.default_rng(12)
+    start = draw_starts(config, rng, [{}] * 50)
+    again = np.random.default_rng(12)
+    states = again.uniform(-0.05, 0.05, size=(50, 4))
+    masses = again.uniform(60.0, 140.0, size=50)
+    mix, counts = sample_mixtures(again, 50, horizon=config.horizon)
+    assert np.array_equal(start.states, states) and np.array_equal(start.masses, masses)
+    assert np.array_equal(start.mixtures, mix) and np.array_equal(start.counts, counts)
+    assert rng.random() == again.random()  # the generator is left where the separate calls leave it
