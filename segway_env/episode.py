@@ -25,7 +25,14 @@ from numpy.typing import NDArray
 
 from segway_env.config import EnvConfig, as_number, check_reference
 from segway_env.disturbances import Push, PushSchedule
-from segway_env.references import MixtureReference, Reference, make_reference, sample_mixtures
+from segway_env.references import (
+    MixtureReference,
+    Reference,
+    make_reference,
+    mixture_columns,
+    mixtures_from_uniform,
+    sample_mixtures,
+)
 
 __all__ = [
     "FIRST_FILL",
@@ -120,6 +127,8 @@ def draw_starts(config: EnvConfig, rng: np.random.Generator, options: Sequence[d
     k = len(options)
     plain = not any(options)
     scale = config.initial_state_scale
+    if plain and k > 1 and isinstance(config.reference, str) and config.reference == "random":
+        return _draw_plain_random(config, rng, k)
     if plain:
         states = rng.uniform(-scale, scale, size=(k, 4))
     else:
@@ -146,7 +155,31 @@ def draw_starts(config: EnvConfig, rng: np.random.Generator, options: Sequence[d
             f"mass_step.delta={config.mass_step.delta} kg would make the rider mass "
             f"{masses.min() + config.mass_step.delta} kg <= 0; use a smaller cargo change or a heavier rider_mass_range"
         )
-    specs = [config.reference] * k if plain else [o.get("reference", config.reference) for o in options]
+    spec = config.reference
+    random = isinstance(spec, str) and spec == "random"
+    if plain and not random and not isinstance(spec, MixtureReference):
+        # one reference for every row: a named one draws nothing, so one object stands for k of them
+        reference = make_reference(spec, rng, horizon=config.horizon)
+        mixtures, counts = np.zeros((k, 4, 1)), np.zeros(k, dtype=np.int64)
+        references: list[Reference | None] = [reference] * k
+    elif plain and random:
+        mixtures, counts = sample_mixtures(rng, k, horizon=config.horizon)
+        references = [None] * k
+    else:
+        mixtures, counts, references = _row_references(config, rng, options)
+    if config.pushes is None:
+        schedules = [_NO_PUSHES] * k
+    else:  # RandomPushes draw row by row (the single env's order); fixed pushes draw nothing
+        schedules = [PushSchedule(config.pushes, rng) for _ in range(k)]
+    return Starts(states, masses, mixtures, counts, references, schedules)
+
+
+def _row_references(
+    config: EnvConfig, rng: np.random.Generator, options: Sequence[dict[str, Any]]
+) -> tuple[FloatArray, NDArray[np.int64], list[Reference | None]]:
+    """The references of rows with their own ``reference`` options: random ones in one batch, then the others."""
+    k = len(options)
+    specs = [o.get("reference", config.reference) for o in options]
     random_rows = [j for j in range(k) if isinstance(specs[j], str) and specs[j] == "random"]
     drawn_mix, drawn_counts = sample_mixtures(rng, len(random_rows), horizon=config.horizon)
     width = drawn_mix.shape[2]
@@ -157,20 +190,47 @@ def draw_starts(config: EnvConfig, rng: np.random.Generator, options: Sequence[d
             width = max(width, len(spec.starts))
         elif not (isinstance(spec, str) and spec == "random"):
             references[j] = make_reference(spec, rng, horizon=config.horizon)
-    if len(random_rows) == k:
-        mixtures, counts = drawn_mix, drawn_counts
+    mixtures = np.zeros((k, 4, width))
+    counts = np.zeros(k, dtype=np.int64)
+    mixtures[random_rows, :, : drawn_mix.shape[2]] = drawn_mix
+    counts[random_rows] = drawn_counts
+    for j in range(k):
+        spec = specs[j]
+        if isinstance(spec, MixtureReference):
+            mixtures[j, :, : len(spec.starts)] = spec.as_array()
+            counts[j] = len(spec.starts)
+            references[j] = None
+    return mixtures, counts, references
+
+
+def _draw_plain_random(config: EnvConfig, rng: np.random.Generator, k: int) -> Starts:
+    """:func:`draw_starts` of ``k > 1`` rows without options and with random references, from one draw.
+
+    The states ``(k, 4)``, the masses ``(k,)`` (with a mass range) and the five mixture blocks
+    ``(5, k, S)`` are consecutive numbers of one ``Generator.random`` call, transformed with
+    ``Generator.uniform``'s arithmetic: the same numbers as the separate calls of the general
+    path, at one call instead of seven.
+    """
+    scale, mass_range = config.initial_state_scale, config.mass_range
+    cols = mixture_columns(config.horizon)
+    n_mass = k if mass_range is not None else 0
+    u = rng.random(4 * k + n_mass + 5 * k * cols)
+    states = -scale + (scale - -scale) * u[: 4 * k].reshape(k, 4)
+    if mass_range is None:
+        masses = np.full(k, config.params.m)
     else:
-        mixtures = np.zeros((k, 4, width))
-        counts = np.zeros(k, dtype=np.int64)
-        mixtures[random_rows, :, : drawn_mix.shape[2]] = drawn_mix
-        counts[random_rows] = drawn_counts
-        for j in range(k):
-            spec = specs[j]
-            if isinstance(spec, MixtureReference):
-                mixtures[j, :, : len(spec.starts)] = spec.as_array()
-                counts[j] = len(spec.starts)
-    schedules = [PushSchedule(config.pushes, rng) for _ in range(k)] if config.pushes is not None else [_NO_PUSHES] * k
-    return Starts(states, masses, mixtures, counts, references, schedules)
+        masses = mass_range.low + (mass_range.high - mass_range.low) * u[4 * k : 4 * k + k]
+    if config.mass_step is not None and np.any(masses + config.mass_step.delta <= 0):
+        raise ValueError(
+            f"mass_step.delta={config.mass_step.delta} kg would make the rider mass "
+            f"{masses.min() + config.mass_step.delta} kg <= 0; use a smaller cargo change or a heavier rider_mass_range"
+        )
+    mixtures, counts = mixtures_from_uniform(u[4 * k + n_mass :].reshape(5, k, cols), horizon=config.horizon)
+    if config.pushes is None:
+        schedules = [_NO_PUSHES] * k
+    else:
+        schedules = [PushSchedule(config.pushes, rng) for _ in range(k)]
+    return Starts(states, masses, mixtures, counts, [None] * k, schedules)
 
 
 _NO_PUSHES = PushSchedule(None, np.random.default_rng(0))

@@ -15,6 +15,8 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from segway_env.trig import sincos
+
 __all__ = [
     "REFERENCE_NAMES",
     "MixtureReference",
@@ -23,6 +25,9 @@ __all__ = [
     "SquareReference",
     "StepReference",
     "make_reference",
+    "mixture_columns",
+    "mixture_value",
+    "mixtures_from_uniform",
     "sample_mixtures",
 ]
 
@@ -166,9 +171,18 @@ class MixtureReference:
         level = np.asarray(self.levels)[i]
         amp = np.asarray(self.amplitudes)[i]
         omega = np.asarray(self.omegas)[i]
-        tau = ta - self._starts[i]
-        r = level + amp * np.sin(omega * tau)
-        return _out(t, r, amp * omega * np.cos(omega * tau))
+        r, rd = mixture_value(level, amp, omega, ta - self._starts[i])
+        return _out(t, r, rd)
+
+
+def mixture_value(level: Any, amplitude: Any, omega: Any, tau: Any) -> tuple[Any, Any]:
+    """``r`` (m) and ``ṙ`` (m/s) of one :class:`MixtureReference` segment, ``tau`` s after its start.
+
+    ``r = level + amplitude · sin(omega tau)``, ``ṙ = amplitude · omega · cos(omega tau)``; floats
+    or arrays (the compiled kernel evaluates random references with this very function).
+    """
+    sin, cos = sincos(omega * tau)
+    return level + amplitude * sin, amplitude * omega * cos
 
 
 def sample_mixtures(
@@ -198,7 +212,7 @@ def sample_mixtures(
     lo, hi = segment_range
     if not 0 < lo <= hi:
         raise ValueError(f"segment_range must satisfy 0 < low <= high, got {segment_range}")
-    cols = max(1, math.ceil(horizon / lo))
+    cols = mixture_columns(horizon, segment_range)
     if k == 1:
         one = np.zeros((1, 4, cols + 1))  # one spare column against rounding of the accumulated starts
         j, start = 0, 0.0
@@ -211,12 +225,38 @@ def sample_mixtures(
             if start >= horizon:
                 return one, np.array([j + 1], dtype=np.int64)
             j += 1
+    u = rng.random(size=(5, k, cols))  # one call for the five blocks: see mixtures_from_uniform
+    return mixtures_from_uniform(u, horizon, max_level, max_amplitude, omega_range, segment_range, sine_probability)
+
+
+def mixture_columns(horizon: float, segment_range: tuple[float, float] = (2.0, 5.0)) -> int:
+    """Columns ``S`` of a batch of :func:`sample_mixtures`: enough segments for any draw over ``horizon`` s."""
+    return max(1, math.ceil(horizon / segment_range[0]))
+
+
+def mixtures_from_uniform(
+    u: FloatArray,
+    horizon: float = 10.0,
+    max_level: float = 1.5,
+    max_amplitude: float = 0.75,
+    omega_range: tuple[float, float] = (0.2, 2.0),
+    segment_range: tuple[float, float] = (2.0, 5.0),
+    sine_probability: float = 0.5,
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """The batch of :func:`sample_mixtures` (``k > 1``) from its uniform numbers ``u`` of shape ``(5, k, S)``.
+
+    ``u`` holds the blocks of levels, coin flips, amplitudes, omegas and lengths, as
+    ``Generator.random`` draws them; ``low + (high - low) * u`` is ``Generator.uniform``'s own
+    arithmetic, so the result is that of five ``uniform`` / ``random`` calls of shape ``(k, S)``.
+    """
+    lo, hi = segment_range
+    _, k, cols = u.shape
     mix = np.empty((k, 4, cols))
-    mix[:, 1] = rng.uniform(-max_level, max_level, size=(k, cols))
-    is_sine = rng.random(size=(k, cols)) < sine_probability
-    mix[:, 2] = np.where(is_sine, rng.uniform(0.0, max_amplitude, size=(k, cols)), 0.0)
-    mix[:, 3] = rng.uniform(omega_range[0], omega_range[1], size=(k, cols))
-    lengths = rng.uniform(lo, hi, size=(k, cols))
+    mix[:, 1] = -max_level + (max_level - -max_level) * u[0]
+    is_sine = u[1] < sine_probability
+    mix[:, 2] = np.where(is_sine, 0.0 + (max_amplitude - 0.0) * u[2], 0.0)
+    mix[:, 3] = omega_range[0] + (omega_range[1] - omega_range[0]) * u[3]
+    lengths = lo + (hi - lo) * u[4]
     mix[:, 0, 0] = 0.0
     mix[:, 0, 1:] = np.cumsum(lengths[:, :-1], axis=1)
     counts = np.count_nonzero(mix[:, 0] < horizon, axis=1).astype(np.int64)
