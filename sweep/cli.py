@@ -10,7 +10,8 @@ Examples::
 
 Writes ``OUT/trials/<algo>-<hash>-seed<k>/`` (a ``segway-train`` run directory plus ``trial.json``),
 ``OUT/sweep.md``, ``OUT/sweep.json`` and ``OUT/sweep.png``; prints the aggregate table. Run the same
-command again to resume: finished trials are skipped. Exit code 1 if a trial failed twice.
+command again to resume: finished trials are skipped, interrupted ones (Ctrl-C: exit code 130)
+continue from their checkpoints. Exit code 1 if a trial failed twice.
 """
 
 from __future__ import annotations
@@ -152,6 +153,12 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, ImportError, FileNotFoundError) as exc:
         print(f"segway-sweep: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(
+            "segway-sweep: interrupted; the trials' checkpoints are kept: run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 130
     document = write_report(result, args.out, plot=not args.no_plot)
     document["manifest"]["command"] = shlex.join(["segway-sweep", *(argv if argv is not None else sys.argv[1:])])
     from eval.atomic import write_json

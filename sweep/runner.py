@@ -7,9 +7,11 @@ so give the same ``trial.json`` contents and the same aggregate.
 
 Faults: a trial that raises (or whose worker dies) is reported and retried once in a second round
 (``retries``); one that fails again is ``failed`` in its ``trial.json`` and in the report, never
-dropped. An interrupted sweep, run again with the same arguments, skips every trial whose
-``trial.json`` says ``done`` for the same scenarios and episodes; a trial whose training finished
-(``run.json``) but not its evaluation is only evaluated again.
+dropped. Ctrl-C stops the running trials at their next safe point, each saving a checkpoint
+(``trial.json`` says ``interrupted``), and starts no other. Run again with the same arguments, the
+sweep skips every trial whose ``trial.json`` says ``done`` for the same scenarios and episodes,
+only evaluates one whose training finished (``run.json``), and resumes an interrupted one from its
+checkpoint (a failed one retrains from scratch, so a retry gives the model a clean run would).
 """
 
 from __future__ import annotations
@@ -161,13 +163,17 @@ def _run_local(tasks: Sequence[TrialTask], workers: int, log: Callable[[str], No
     size = max(1, min(workers, len(tasks)))
     with ProcessPoolExecutor(size, mp_context=get_context("spawn"), initializer=init_worker) as pool:
         futures = {pool.submit(run_trial, t): i for i, t in enumerate(tasks)}
-        for future in as_completed(futures):
-            i = futures[future]
-            try:
-                out[i] = future.result()
-            except Exception as exc:  # BrokenProcessPool and the like: the worker died
-                out[i] = _failed_record(tasks[i], exc)
-            log(_line(out[i]))
+        try:
+            for future in as_completed(futures):
+                i = futures[future]
+                try:
+                    out[i] = future.result()
+                except Exception as exc:  # BrokenProcessPool and the like: the worker died
+                    out[i] = _failed_record(tasks[i], exc)
+                log(_line(out[i]))
+        except KeyboardInterrupt:  # Ctrl-C reached the workers too: let them save, start no other trial
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
     return [out[i] for i in range(len(tasks))]
 
 

@@ -202,15 +202,23 @@ def run_trial(task: TrialTask) -> dict[str, Any]:
         trained = (directory / "run.json").is_file() and (directory / "model.zip").is_file()
         started = time.perf_counter()
         if not trained:
-            from train.cli import train
+            from train.cli import latest_checkpoint, train
 
-            _clear_partial_run(directory)
+            # An interrupted attempt (Ctrl-C) resumes from its checkpoint; a failed one retrains from scratch.
+            found = latest_checkpoint(directory)
+            resume = bool(attempts) and attempts[-1].get("status") == "interrupted" and found is not None
+            if not resume:
+                _clear_partial_run(directory)
+            attempt["resumed_from_steps"] = found[1] if resume and found is not None else 0
+            _write(directory, record)
             train(
                 cfg,
                 directory,
                 task.seed,
+                resume=resume,
                 progress_bar=False,
                 command=f"segway-sweep trial {task.trial_id}",
+                resume_hint="run the same segway-sweep command again to resume",
             )
         train_wall = time.perf_counter() - started
         started = time.perf_counter()
@@ -239,6 +247,14 @@ def run_trial(task: TrialTask) -> dict[str, Any]:
             eval_wall_s=round(time.perf_counter() - started, 2),
             commit=run.get("commit"),
         )
+    except KeyboardInterrupt:  # Ctrl-C: train saved a checkpoint; the next run of the sweep resumes it
+        from train.cli import latest_checkpoint
+
+        found = latest_checkpoint(directory)
+        attempt.update(status="interrupted", finished_utc=_now(), checkpoint_steps=found[1] if found else None)
+        record.update(status="interrupted")
+        _write(directory, record)
+        raise
     except Exception as exc:  # a crashing trial is recorded and retried by the sweep, never dropped
         attempt.update(
             status="failed",

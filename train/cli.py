@@ -30,8 +30,9 @@ from eval.cli_checks import SEED_MAX, int_option, prepare_output_dir
 from train.artefacts import git_commit, package_versions, write_json_atomic, write_text_atomic
 from train.config import TrainConfig, load_config, parse_overrides, resolve_hyperparams
 from train.interrupt import EXIT_INTERRUPTED, deferred_interrupts, stop_callback
+from train.segments import SEGMENTS_FILE, add_segment, totals
 
-__all__ = ["latest_checkpoint", "main", "train"]
+__all__ = ["ResumeMismatch", "latest_checkpoint", "main", "train"]
 
 _CKPT = re.compile(r"model_(\d+)_steps\.zip$")
 
@@ -153,24 +154,50 @@ def train(
     progress_bar: bool = True,
     command: str | None = None,
     callbacks: list[Any] | None = None,
+    resume_hint: str = "continue with --resume",
 ) -> Path:
     """Train ``cfg`` into ``out``; returns the path of the final ``model.zip``.
 
     Raises ``KeyboardInterrupt`` after saving a checkpoint when SIGINT or SIGTERM arrived (at any
-    moment; see :mod:`train.interrupt`).
+    moment; see :mod:`train.interrupt`), and prints where it is and ``resume_hint``.
     """
     with deferred_interrupts() as stop:
+        stop.hint = resume_hint
         path = _train(cfg, out, seed, resume, progress_bar, command, callbacks, stop)
         if stop.requested:
             raise KeyboardInterrupt
         return path
 
 
-def _interrupted(model: Any, out: Path, stop: Any, record: dict[str, Any]) -> None:
+def _interrupted(model: Any, out: Path, stop: Any, record: dict[str, Any], segment: tuple[int, float]) -> None:
     path = save_checkpoint(model, out, record)
+    add_segment(out, segment[0], model.num_timesteps, time.perf_counter() - segment[1])
     cause = stop.name if stop.requested else "KeyboardInterrupt"
-    print(f"\n{cause}: stopped at {model.num_timesteps} steps; saved {path}; continue with --resume", file=sys.stderr)
+    print(f"\n{cause}: stopped at {model.num_timesteps} steps; saved {path}; {stop.hint}", file=sys.stderr)
     raise KeyboardInterrupt
+
+
+#: Settings a resumed run must share with its start: they fix the model's shapes and what it sees.
+_FIXED_ON_RESUME = ("algo", "env_id", "history", "normalize", "policy", "policy_kwargs")
+
+
+class ResumeMismatch(ValueError):
+    """``--resume`` of a run with settings that cannot continue it."""
+
+
+def _check_resumable(cfg: TrainConfig, out: Path) -> None:
+    """``--resume`` with another --algo, --env or network than the run's is a named error, not a traceback."""
+    path = out / "config.yaml"
+    if not path.is_file():
+        return
+    saved = yaml.safe_load(path.read_text()) or {}
+    now = yaml.safe_load(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+    changed = [f"{k} {saved.get(k)!r} -> {now.get(k)!r}" for k in _FIXED_ON_RESUME if saved.get(k) != now.get(k)]
+    if changed:
+        raise ResumeMismatch(
+            f"--resume: the run in {out} was started with other settings ({'; '.join(changed)}); resume it with "
+            f"its own (--algo {saved.get('algo')} --env {saved.get('env_id')}, see {path}) or start a new run in another --out"
+        )
 
 
 def _train(
@@ -196,6 +223,8 @@ def _train(
         raise FileExistsError(
             f"{out} already holds a finished run; pass --resume to continue it or choose another --out"
         )
+    if checkpoint is not None:
+        _check_resumable(cfg, out)
 
     write_text_atomic(out / "config.yaml", yaml.safe_dump(cfg.to_dict(), sort_keys=False))
     write_text_atomic(out / "command.txt", (command or "") + "\n")
@@ -223,11 +252,11 @@ def _train(
         )
     spec = venv.get_attr("spec", [0])[0]
     write_text_atomic(out / "env_spec.json", spec.to_json() + "\n")
+    segment = (done_steps, time.perf_counter())
     if stop.requested:  # during start-up: the model as built (or as resumed) is the checkpoint
-        _interrupted(model, out, stop, record)
+        _interrupted(model, out, stop, record, segment)
 
     remaining = cfg.n_timesteps - done_steps
-    started = time.perf_counter()
     if remaining > 0:
         checkpoints = _Checkpoints.make(cfg.checkpoint_freq, out, record)
         cb = CallbackList([checkpoints, *(callbacks or []), stop_callback(stop)])
@@ -242,13 +271,13 @@ def _train(
         except KeyboardInterrupt:
             if stop.requested:  # a second signal: stop at once, as its note said
                 raise
-            _interrupted(model, out, stop, record)  # raised by other code (a callback, a notebook): best effort
-    wall = time.perf_counter() - started
+            _interrupted(model, out, stop, record, segment)  # raised by other code (a callback, a notebook)
     if stop.requested and model.num_timesteps < cfg.n_timesteps:
-        _interrupted(model, out, stop, record)
+        _interrupted(model, out, stop, record, segment)
     save_checkpoint(model, out, record)
     _save(model, venv, out / "model.zip", out / "vecnormalize.pkl", record)
-    previous = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
+    add_segment(out, done_steps, model.num_timesteps, time.perf_counter() - segment[1])
+    wall, trained = totals(out)  # every segment: the first start and each --resume
     run = {
         "algo": cfg.algo,
         "env_id": cfg.env_id,
@@ -256,8 +285,9 @@ def _train(
         "history": cfg.history,
         "seed": seed,
         "timesteps": int(model.num_timesteps),
-        "wall_seconds": round(previous.get("wall_seconds", 0.0) + wall, 2),
-        "steps_per_second": round(remaining / wall, 1) if remaining > 0 and wall > 0 else None,
+        "wall_seconds": round(wall, 2),
+        "steps_per_second": round(trained / wall, 1) if trained > 0 and wall > 0 else None,
+        "segments": len(json.loads((out / SEGMENTS_FILE).read_text())),
         "commit": git_commit(),
         "command": command,
         "packages": package_versions(),
@@ -334,7 +364,7 @@ def _main(argv: list[str] | None) -> int:
         )
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
-    except (FileExistsError, FileNotFoundError) as exc:
+    except (FileExistsError, FileNotFoundError, ResumeMismatch) as exc:
         print(f"segway-train: error: {exc}", file=sys.stderr)
         return 2
     print(f"saved {path}")

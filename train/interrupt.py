@@ -30,6 +30,8 @@ class StopRequest:
 
     def __init__(self) -> None:
         self.signum: int | None = None
+        #: What the user does next, printed with the checkpoint's path.
+        self.hint = "continue with --resume"
 
     @property
     def requested(self) -> bool:
