@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -27,7 +28,15 @@ from segway_env.dynamics import linearize
 from segway_env.params import MassRange, SegwayParams
 from segway_env.references import REFERENCE_NAMES, Reference
 
-__all__ = ["DEFAULT_MEASURED_NOISE", "MAX_POLE_DT", "ConfigView", "EnvConfig", "as_number", "check_reference"]
+__all__ = [
+    "DEFAULT_MEASURED_NOISE",
+    "MAX_POLE_DT",
+    "MIN_RIDER_MASS",
+    "ConfigView",
+    "EnvConfig",
+    "as_number",
+    "check_reference",
+]
 
 #: Default sensor noise of ``SegwayMeasured-v0``: std of the cart position (m) and tilt (rad).
 DEFAULT_MEASURED_NOISE = (0.005, 0.002)
@@ -36,6 +45,9 @@ DEFAULT_MEASURED_NOISE = (0.005, 0.002)
 #: 1.5×, and a controller sampling slower than that acts on a state that has already run away
 #: (Table 1: p = 7.6 rad/s, so dt <= 0.053 s; the registered dt = 0.01 s gives p dt = 0.076).
 MAX_POLE_DT = 0.4
+#: Lightest rider accepted, kg (a tenth of the chassis' M = 10 kg). The heaviest follows from the
+#: plant: the unstable pole grows with the rider mass, and ``p · dt <= MAX_POLE_DT`` must hold.
+MIN_RIDER_MASS = 1.0
 
 
 def as_number(name: str, value: object, hint: str = "") -> float:
@@ -196,6 +208,36 @@ class EnvConfig:
         if self.mass_step is not None and not isinstance(self.mass_step, MassStep):
             raise TypeError(f"mass_step must be a MassStep or None, got {type(self.mass_step).__name__}")
         put(self, "horizon", _finite("horizon", self.horizon, 0.0, True, " s (used to draw random references)"))
+        if self.mass_range is not None:
+            self.check_rider_mass("rider_mass_range low", self.mass_range.low)
+            self.check_rider_mass("rider_mass_range high", self.mass_range.high)
+
+    @functools.cached_property
+    def rider_mass_limits(self) -> tuple[float, float]:
+        """``(MIN_RIDER_MASS, m_max)`` in kg: ``m_max`` is the heaviest rider with ``p · dt <= MAX_POLE_DT``."""
+        low, high = float(self.params.m), float(self.params.m)  # the params' own rider passed the check
+        while self._pole_dt(high * 2.0) <= MAX_POLE_DT and high < 1e9:
+            high *= 2.0
+        low, top = high, high * 2.0
+        for _ in range(40):  # bisection: the pole rises monotonically with the rider mass
+            mid = 0.5 * (low + top)
+            low, top = (mid, top) if self._pole_dt(mid) <= MAX_POLE_DT else (low, mid)
+        return MIN_RIDER_MASS, low
+
+    def _pole_dt(self, rider_mass: float) -> float:
+        a_mat, _ = linearize(self.params.with_rider_mass(rider_mass))
+        return float(np.max(np.linalg.eigvals(a_mat).real)) * self.dt
+
+    def check_rider_mass(self, name: str, mass: float) -> float:
+        """``mass`` (kg) if this env resolves it, else a ``ValueError`` naming ``name`` and the valid range."""
+        low, high = self.rider_mass_limits
+        if not (math.isfinite(mass) and low <= mass <= high):
+            raise ValueError(
+                f"{name}={mass!r} kg is outside the rider masses this env resolves, [{low:g}, {high:.4g}] kg "
+                f"(lightest: MIN_RIDER_MASS; heaviest: the unstable pole p must keep p*dt <= {MAX_POLE_DT} at "
+                f"dt={self.dt} s); e.g. rider_mass=80.0, rider_mass_range=(60.0, 140.0)"
+            )
+        return mass
 
     def _noise(self, std: object) -> tuple[float, ...]:
         n = 4 if self.observe == "state" else 2

@@ -14,7 +14,6 @@ time grid, :class:`ReferenceTables`) and, for fixed pushes, the push force.
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -98,8 +97,7 @@ def check_options(config: EnvConfig, options: Mapping[str, Any] | None) -> dict[
         parsed["initial_state"] = state
     if "rider_mass" in options:
         mass = as_number("options['rider_mass']", options["rider_mass"], " in kg (e.g. 80.0)")
-        if not (math.isfinite(mass) and mass > 0):
-            raise ValueError(f"options['rider_mass'] must be a finite number > 0, got {mass!r} kg")
+        config.check_rider_mass("options['rider_mass']", mass)
         if config.mass_step is not None and mass + config.mass_step.delta <= 0:
             raise ValueError(
                 f"mass_step.delta={config.mass_step.delta} kg would make the rider mass "
