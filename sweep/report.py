@@ -1,12 +1,13 @@
 """Aggregate a sweep per agent family and write ``sweep.md``, ``sweep.json`` and ``sweep.png``.
 
-Per family, the score matrix has one row per seed and one column per scenario, each entry the
-leaderboard's score ``J(MRAC) / J(agent)`` of that seed's agent on that scenario (MRAC = 1, higher
-is better). The family's headline is the rliable-style interquartile mean of the matrix with a 95 %
-stratified bootstrap interval over seeds (:mod:`sweep.stats`); beside it, per seed, the overall
-score (the geometric mean over scenarios, as on the leaderboard), its median, minimum and maximum.
-The classical baselines are deterministic, so their rows have one "seed". The table holds no wall
-times, so two runs of the same sweep (on any backend) print the same table.
+Per family, each seed's agent gets the leaderboard's scores ``J(MRAC) / J(agent)`` per scenario
+and its overall score, their geometric mean (MRAC = 1, higher is better). The family's headline is
+the rliable-style interquartile mean over seeds of the overall scores (:mod:`sweep.stats`), so a
+one-seed row is exactly its leaderboard score, with a 95 % bootstrap interval over seeds; beside
+it the median, minimum and maximum over seeds, and per scenario the IQM over seeds. A row with one
+seed (every classical agent: they are deterministic) has no interval (``None``, shown "one seed"):
+a resample of one seed says nothing about the spread. The table holds no wall times, so two runs
+of the same sweep (on any backend) print the same table.
 """
 
 from __future__ import annotations
@@ -34,18 +35,32 @@ def _row(
         row.update(iqm=None, iqm_ci=None, median=None, min=None, max=None, per_scenario={})
         return row
     x = np.asarray(matrix, dtype=np.float64)
-    lo, hi = stratified_bootstrap_ci(x)
+
+    def interval(values: Any) -> list[float] | None:
+        return list(stratified_bootstrap_ci(values)) if len(values) >= 2 else None
+
     row.update(
-        iqm=iqm(x),
-        iqm_ci=[lo, hi],
+        iqm=iqm(overall),
+        iqm_ci=interval(overall),
         median=float(np.median(overall)),
         min=float(np.min(overall)),
         max=float(np.max(overall)),
-        per_scenario={
-            s: {"iqm": iqm(x[:, j]), "ci": list(stratified_bootstrap_ci(x[:, j]))} for j, s in enumerate(scenarios)
-        },
+        per_scenario={s: {"iqm": iqm(x[:, j]), "ci": interval(x[:, j])} for j, s in enumerate(scenarios)},
     )
     return row
+
+
+def _kind(agent: str) -> str:
+    """``reference`` (MRAC), ``sanity probe`` (must score low) or ``baseline`` (a classical controller)."""
+    from eval.registry import REFERENCE_AGENT, SANITY_AGENTS
+
+    return "reference" if agent == REFERENCE_AGENT else "sanity probe" if agent in SANITY_AGENTS else "baseline"
+
+
+def _interval(value: float, ci: list[float] | None, digits: str = ".3f") -> str:
+    return (
+        f"{value:{digits}} [{ci[0]:{digits}}, {ci[1]:{digits}}]" if ci is not None else f"{value:{digits}} (one seed)"
+    )
 
 
 def aggregate(result: SweepResult) -> dict[str, Any]:
@@ -93,7 +108,7 @@ def aggregate(result: SweepResult) -> dict[str, Any]:
         )
         scored = [s for s in spec.scenarios if s in per]
         matrix = [[per[s] for s in scored]] if scored else []
-        row = _row(agent, "baseline", matrix, [overall_score] if overall_score is not None else [], scored)
+        row = _row(agent, _kind(agent), matrix, [overall_score] if overall_score is not None else [], scored)
         row.update(scenarios_scored=scored, score=overall_score)
         baselines.append(row)
     from train.artefacts import git_commit, package_versions
@@ -105,8 +120,8 @@ def aggregate(result: SweepResult) -> dict[str, Any]:
         "episodes_per_condition": spec.episodes,
         "reference_agent": REFERENCE_AGENT,
         "score": "J(MRAC) / J(agent) per scenario (the leaderboard's); overall = geometric mean over scenarios",
-        "aggregate": "interquartile mean over the (seed x scenario) score matrix, 95 % stratified bootstrap "
-        "percentile interval over seeds (rliable-style)",
+        "aggregate": "interquartile mean over seeds of the overall (geometric-mean) score, 95 % bootstrap "
+        "percentile interval over seeds (rliable-style; none for one seed)",
         "bootstrap": {"resamples": N_BOOTSTRAP, "seed": BOOTSTRAP_SEED},
         "trials_run": result.ran,
         "trials_skipped_as_done": result.skipped,
@@ -126,12 +141,11 @@ def _num(v: float | None) -> str:
 def markdown_table(document: dict[str, Any]) -> str:
     """The aggregate table (Markdown): one row per family, then the baselines."""
     lines = [
-        "| agent | kind | seeds | IQM score [95 % CI] | median overall | min | max | failed |",
+        "| agent | kind | seeds | score: IQM over seeds [95 % CI] | median | min | max | failed |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for row in [*document["families"], *document["baselines"]]:
-        ci = row["iqm_ci"]
-        cell = f"{row['iqm']:.3f} [{ci[0]:.3f}, {ci[1]:.3f}]" if row["iqm"] is not None else "n/a"
+        cell = _interval(row["iqm"], row["iqm_ci"]) if row["iqm"] is not None else "n/a"
         seeds = len(row.get("seeds", [])) or 1
         failed = row.get("seeds_failed", [])
         lines.append(
@@ -148,7 +162,7 @@ def _per_scenario_table(document: dict[str, Any]) -> str:
         cells = []
         for s in scenarios:
             entry = row["per_scenario"].get(s)
-            cells.append("n/a" if entry is None else f"{entry['iqm']:.3g} [{entry['ci'][0]:.3g}, {entry['ci'][1]:.3g}]")
+            cells.append("n/a" if entry is None else _interval(entry["iqm"], entry["ci"], ".3g"))
         lines.append(f"| {row['name']} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -174,7 +188,7 @@ def _markdown(document: dict[str, Any]) -> str:
         "- Few seeds give wide intervals; families whose intervals overlap are not distinguishable.\n"
         "- Each seed is scored on the evaluator's seeded episodes (deterministic actions); the interval covers "
         "the spread over training seeds, not over episodes.\n"
-        "- Classical baselines are deterministic: one row each, interval over scenarios only.\n"
+        "- Classical baselines are deterministic: one seed each, so no interval; their score is the leaderboard's.\n"
         f"- Trials failed: {', '.join(m['trials_failed']) or 'none'}. "
         f"Wall time {m['wall_seconds']} s (trials {m['trials_wall_seconds']} s).\n"
     )
@@ -206,7 +220,7 @@ def plot_sweep(document: dict[str, Any], path: Path) -> Path:
             label="overall score of one seed" if y == 0 else None,
         )
         if row["iqm"] is not None:
-            lo, hi = row["iqm_ci"]
+            lo, hi = row["iqm_ci"] or (row["iqm"], row["iqm"])  # one seed: the point alone
             ax.errorbar(
                 row["iqm"],
                 y,

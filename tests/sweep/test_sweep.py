@@ -71,6 +71,10 @@ def test_trial_scores_are_the_leaderboards(local_sweep: SweepRun) -> None:
         assert record["evaluation"][s]["score"] == pytest.approx(rows[d.name]["scenarios"][s]["score"], rel=_REL)
     baselines = {b["name"]: b for b in local_sweep.document["baselines"]}
     assert baselines["lqr"]["score"] == pytest.approx(rows["lqr"]["score"], rel=_REL)
+    # One seed: the headline is the board's score itself, with no (zero-width) interval.
+    assert baselines["lqr"]["iqm"] == pytest.approx(rows["lqr"]["score"], rel=_REL)
+    assert baselines["lqr"]["iqm_ci"] is None and baselines["lqr"]["kind"] == "baseline"
+    assert baselines["mrac"]["kind"] == "reference"
     assert baselines["mrac"]["score"] == 1.0
 
 
@@ -78,8 +82,10 @@ def test_aggregate_is_the_iqm_of_the_trials(local_sweep: SweepRun) -> None:
     family = local_sweep.document["families"][0]
     records = [read_trial(d) for d in _trial_dirs(local_sweep.out)]
     matrix = np.array([[r["evaluation"][s]["score"] for s in ("step", "push")] for r in records if r])
-    assert family["iqm"] == pytest.approx(iqm(matrix))
-    assert family["iqm_ci"] == pytest.approx(list(stratified_bootstrap_ci(matrix)))
+    geometric = np.exp(np.log(matrix).mean(axis=1))  # each seed's leaderboard score: geometric mean over scenarios
+    assert family["iqm"] == pytest.approx(iqm(geometric))
+    assert family["iqm_ci"] == pytest.approx(list(stratified_bootstrap_ci(geometric)))
+    assert family["per_scenario"]["step"]["iqm"] == pytest.approx(iqm(matrix[:, 0]))
     overall = sorted(r["score"] for r in records if r)
     assert family["min"] == pytest.approx(overall[0]) and family["max"] == pytest.approx(overall[-1])
     assert family["seeds_scored"] == 2 and family["seeds_failed"] == []
@@ -230,3 +236,11 @@ def test_a_worker_that_dies_is_reported_and_retried(tmp_path: Path) -> None:
     assert "worker lost" in record["attempts"][0]["error"]
     with pytest.raises(ValueError, match="inject_crashes"):
         run_sweep(spec, tmp_path, backend="inline", inject_crashes={trial_id: 1})
+
+
+def test_sanity_probes_and_the_reference_are_not_labelled_baselines() -> None:
+    from sweep.report import _kind
+
+    assert [_kind(a) for a in ("balance-only", "zero-force", "mrac", "lqr")] == [
+        "sanity probe", "sanity probe", "reference", "baseline",
+    ]  # fmt: skip
