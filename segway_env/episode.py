@@ -281,14 +281,34 @@ def evaluate_reference(reference: Reference, times: FloatArray) -> tuple[FloatAr
         r_arr = np.asarray(r, dtype=np.float64)
         rd_arr = np.asarray(r_dot, dtype=np.float64)
         if r_arr.shape == times.shape and rd_arr.shape == times.shape:
-            return r_arr, rd_arr
+            return _finite_reference(r_arr, rd_arr, times)
     except (TypeError, ValueError):
         pass
-    pairs = [reference(float(t)) for t in times]
-    return (
-        np.fromiter((float(p[0]) for p in pairs), dtype=np.float64, count=len(pairs)),
-        np.fromiter((float(p[1]) for p in pairs), dtype=np.float64, count=len(pairs)),
-    )
+    pairs = np.array([_reference_pair(reference, float(t)) for t in times], dtype=np.float64).reshape(-1, 2)
+    return _finite_reference(pairs[:, 0].copy(), pairs[:, 1].copy(), times)
+
+
+def _reference_pair(reference: Reference, t: float) -> tuple[float, float]:
+    out = reference(t)
+    try:
+        r, r_dot = out
+        return float(r), float(r_dot)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            f"a reference callable must return the pair (r, r_dot) in m and m/s, got {out!r} "
+            f"({type(out).__name__}) at t={t} s; return e.g. (r, 0.0) for a position held at r"
+        ) from exc
+
+
+def _finite_reference(r: FloatArray, r_dot: FloatArray, times: FloatArray) -> tuple[FloatArray, FloatArray]:
+    bad = ~(np.isfinite(r) & np.isfinite(r_dot))
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise ValueError(
+            f"the reference returned a non-finite value at t={times[k]} s: r={r[k]}, r_dot={r_dot[k]}; "
+            "a reference must be finite on the whole episode"
+        )
+    return r, r_dot
 
 
 def fixed_push_table(pushes: Sequence[Push], times: FloatArray) -> FloatArray:

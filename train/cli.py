@@ -336,7 +336,6 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        cfg = load_config(args.algo, args.env, args.config)
         overrides = parse_overrides(args.hyperparams)
         if args.timesteps is not None:
             overrides["n_timesteps"] = args.timesteps
@@ -344,7 +343,7 @@ def _main(argv: list[str] | None) -> int:
             overrides["n_envs"] = args.n_envs
         if args.eval_freq is not None:
             overrides["eval_freq"] = args.eval_freq
-        cfg = cfg.with_overrides(**overrides)
+        cfg = load_config(args.algo, args.env, args.config, overrides)
         prepare_output_dir(args.out)  # before training, not after it
     except (ValueError, TypeError, FileNotFoundError) as exc:
         print(f"segway-train: error: {exc}", file=sys.stderr)

@@ -198,8 +198,14 @@ def resolve_hyperparams(algo: str, hyperparams: Mapping[str, Any]) -> dict[str, 
     return out
 
 
-def load_config(algo: str, env_id: str, path: str | Path | None = None) -> TrainConfig:
-    """The entry for ``env_id`` in ``train/hyperparams/<algo>.yml`` (or the YAML file ``path``)."""
+def load_config(
+    algo: str, env_id: str, path: str | Path | None = None, overrides: Mapping[str, Any] | None = None
+) -> TrainConfig:
+    """The entry for ``env_id`` in ``train/hyperparams/<algo>.yml`` (or the YAML file ``path``).
+
+    ``overrides`` (``--timesteps``, ``--hyperparams``, ...) replace the entry's keys before the
+    configuration is built and checked, so they may supply a key the file lacks.
+    """
     file = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
     if not file.is_file():
         raise FileNotFoundError(
@@ -219,9 +225,13 @@ def load_config(algo: str, env_id: str, path: str | Path | None = None) -> Train
         raise HyperparameterError(
             f"{file}: the entry {env_id!r} must be a mapping of hyperparameters, got {data[env_id]!r}"
         )
-    entry = dict(data[env_id])
+    entry = {**data[env_id], **(overrides or {})}
     own = {f.name for f in dataclasses.fields(TrainConfig)} - {"algo", "env_id", "hyperparams"}
     top = {k: entry.pop(k) for k in list(entry) if k in own}
+    if "n_timesteps" not in top:
+        raise HyperparameterError(
+            f"{file}: the entry {env_id!r} has no n_timesteps; add 'n_timesteps: !!float 1e6' there or pass --timesteps"
+        )
     return TrainConfig(algo=algo, env_id=env_id, hyperparams=entry, **top)
 
 
@@ -232,7 +242,14 @@ def parse_overrides(items: list[str]) -> dict[str, Any]:
         key, sep, raw = item.partition("=")
         if not sep or not key:
             raise ValueError(f"--hyperparams takes key=value pairs, got {item!r}")
-        value = yaml.safe_load(raw)
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError as exc:
+            problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+            raise ValueError(
+                f"--hyperparams {item!r}: the value is not valid YAML ({problem}); check the brackets and "
+                f"quote the whole pair for the shell, e.g. 'policy_kwargs={{net_arch: [64, 64]}}'"
+            ) from exc
         if isinstance(value, str):
             try:
                 value = float(value) if any(c in value for c in ".e") and not value.startswith("lin_") else value
