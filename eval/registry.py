@@ -26,7 +26,8 @@ accepts, besides a registered name:
   ``run.json`` beside it; a bare SB3 file is refused with the ``python -m agents.bundle`` command
   that records whether it needs statistics. An optional prefix (``ppo:``, ``sac:``, ``td3:``,
   ``recurrentppo:``) must agree with the file;
-- ``package.module:attribute``: a Python object with ``predict``, or a zero-argument factory
+- ``package.module:attribute`` (importable, or found in the current folder) or
+  ``path/to/file.py:attribute``: a Python object with ``predict``, or a zero-argument factory
   returning one.
 """
 
@@ -35,6 +36,7 @@ from __future__ import annotations
 import difflib
 import importlib
 import importlib.metadata
+import importlib.util
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -224,12 +226,35 @@ def _file_label(path: Path) -> str:
     return path.resolve().parent.name if path.name == "model.zip" else path.stem
 
 
+def _import(spec: str, module_name: str) -> Any:
+    """A module by dotted name (from the installed packages or the current folder) or a ``.py`` file."""
+    import sys
+
+    if module_name.endswith(".py"):
+        path = Path(module_name)
+        if not path.is_file():
+            raise ValueError(f"--agent {spec!r}: there is no file {module_name!r}")
+        loader = importlib.util.spec_from_file_location(path.stem, path)
+        if loader is None or loader.loader is None:
+            raise ValueError(f"--agent {spec!r}: cannot load {module_name!r} as Python")
+        module = importlib.util.module_from_spec(loader)
+        sys.modules[path.stem] = module  # pickling (worker processes) finds the classes by module name
+        loader.loader.exec_module(module)
+        return module
+    if "" not in sys.path and str(Path.cwd()) not in sys.path:  # console scripts leave the current folder out
+        sys.path.append(str(Path.cwd()))
+    try:
+        return importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(
+            f"--agent {spec!r}: cannot import module {module_name!r} ({exc}); run from the folder that holds it, "
+            f"install its package, or name the file: path/to/{module_name.replace('.', '/')}.py:{spec.partition(':')[2]}"
+        ) from exc
+
+
 def _load_object(spec: str) -> Any:
     module_name, _, attr = spec.partition(":")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise ValueError(f"--agent {spec!r}: cannot import module {module_name!r} ({exc})") from exc
+    module = _import(spec, module_name)
     obj: Any = module
     for part in attr.split("."):
         if not hasattr(obj, part):
@@ -253,7 +278,7 @@ def resolve_agent(spec: Any) -> Any:
         from agents.sb3_agent import SB3Agent
 
         return _check_agent(SB3Agent.load(spec), spec)
-    if ":" in spec and not spec.startswith((".", "/")):
+    if ":" in spec and (not spec.startswith((".", "/")) or spec.partition(":")[0].endswith(".py")):
         return _check_agent(_load_object(spec), spec)
     raise _unknown(spec)
 

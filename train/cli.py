@@ -113,7 +113,7 @@ class _Checkpoints:
     """SB3 callback factory: a checkpoint every ``freq`` env steps, written atomically."""
 
     @staticmethod
-    def make(freq: int, directory: Path, record: dict[str, Any]) -> Any:
+    def make(freq: int, directory: Path, record: dict[str, Any], keep: int = 0) -> Any:
         from stable_baselines3.common.callbacks import BaseCallback
 
         class CheckpointAtomic(BaseCallback):
@@ -127,10 +127,27 @@ class _Checkpoints:
             def _on_step(self) -> bool:
                 if freq and self.num_timesteps >= self._next:
                     save_checkpoint(self.model, directory, record)
+                    prune_checkpoints(directory, keep)
                     self._next += freq
                 return True
 
         return CheckpointAtomic()
+
+
+def prune_checkpoints(directory: Path, keep: int) -> list[int]:
+    """Delete all but the ``keep`` newest checkpoints (model and statistics); 0 keeps all. Returns the steps removed."""
+    if keep <= 0:
+        return []
+    found = sorted(
+        (int(m.group(1)), p)
+        for p in (directory / "checkpoints").glob("model_*_steps.zip")
+        if (m := _CKPT.search(p.name))
+    )
+    removed = found[:-keep]
+    for steps, path in removed:
+        path.unlink()
+        path.with_name(f"vecnormalize_{steps}_steps.pkl").unlink(missing_ok=True)
+    return [steps for steps, _ in removed]
 
 
 def save_checkpoint(model: Any, directory: Path, record: dict[str, Any]) -> Path:
@@ -155,15 +172,17 @@ def train(
     command: str | None = None,
     callbacks: list[Any] | None = None,
     resume_hint: str = "continue with --resume",
+    keep_checkpoints: int = 0,
 ) -> Path:
     """Train ``cfg`` into ``out``; returns the path of the final ``model.zip``.
 
     Raises ``KeyboardInterrupt`` after saving a checkpoint when SIGINT or SIGTERM arrived (at any
     moment; see :mod:`train.interrupt`), and prints where it is and ``resume_hint``.
+    ``keep_checkpoints`` > 0 keeps only that many newest periodic checkpoints (0: all).
     """
     with deferred_interrupts() as stop:
         stop.hint = resume_hint
-        path = _train(cfg, out, seed, resume, progress_bar, command, callbacks, stop)
+        path = _train(cfg, out, seed, resume, progress_bar, command, callbacks, stop, keep_checkpoints)
         if stop.requested:
             raise KeyboardInterrupt
         return path
@@ -209,6 +228,7 @@ def _train(
     command: str | None,
     callbacks: list[Any] | None,
     stop: Any,
+    keep_checkpoints: int,
 ) -> Path:
     import torch
     from stable_baselines3.common.callbacks import CallbackList
@@ -258,7 +278,7 @@ def _train(
 
     remaining = cfg.n_timesteps - done_steps
     if remaining > 0:
-        checkpoints = _Checkpoints.make(cfg.checkpoint_freq, out, record)
+        checkpoints = _Checkpoints.make(cfg.checkpoint_freq, out, record, keep_checkpoints)
         cb = CallbackList([checkpoints, *(callbacks or []), stop_callback(stop)])
         try:
             model.learn(
@@ -323,6 +343,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--eval-freq", type=int_option("--eval-freq", 0), help="env steps between evaluator scores (0: none)"
     )
+    p.add_argument(
+        "--keep-checkpoints",
+        type=int_option("--keep-checkpoints", 0),
+        default=0,
+        metavar="N",
+        help="keep only the N newest periodic checkpoints (default 0: all; train.ship chooses among them)",
+    )
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return p
 
@@ -360,6 +387,7 @@ def _main(argv: list[str] | None) -> int:
             progress_bar=not args.no_progress,
             command=command,
             callbacks=evaluator_callbacks(cfg, args.out),
+            keep_checkpoints=args.keep_checkpoints,
         )
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED

@@ -64,3 +64,13 @@ def _run_resumed(cfg: object, out: Path, callback: object) -> bool:
     except KeyboardInterrupt:
         return True
     return False
+
+
+def test_keep_checkpoints_keeps_the_newest(tmp_path: Path) -> None:
+    cfg = _config().with_overrides(checkpoint_freq=ROLLOUT)
+    train(cfg, tmp_path, seed=0, progress_bar=False, keep_checkpoints=2)
+    kept = sorted(int(p.name.split("_")[1]) for p in (tmp_path / "checkpoints").glob("model_*_steps.zip"))
+    assert kept == [3 * ROLLOUT, 4 * ROLLOUT]
+    assert sorted(p.name for p in (tmp_path / "checkpoints").glob("vecnormalize_*")) == [
+        f"vecnormalize_{k}_steps.pkl" for k in kept
+    ]
