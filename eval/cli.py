@@ -109,17 +109,30 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
         description="Evaluate one agent on one scenario (or all) against MRAC and write the results.",
     )
     parser.add_argument(
+        "--check",
+        metavar="AGENT",
+        help="check an agent against the protocol (shapes, dtype, determinism, state handling, speed) and exit",
+    )
+    parser.add_argument(
         "--agent",
-        required=True,
         help=f"a registered name ({', '.join(agent_names())}), an SB3 model file path/to/model.zip "
         "(optionally algo:path.zip) or module:attribute naming an object with predict()",
     )
-    parser.add_argument("--scenario", required=True, help=f"one of {', '.join(SCENARIO_NAMES)}, or 'all'")
+    parser.add_argument("--scenario", help=f"one of {', '.join(SCENARIO_NAMES)}, or 'all'")
     parser.add_argument("--episodes", type=int_option("--episodes", 1), default=None, help="seeds per condition")
-    parser.add_argument("--out", required=True, help="output folder (created)")
+    parser.add_argument("--out", help="output folder (created)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
+    if args.check is not None:
+        from eval.check import check_agent
+
+        report = check_agent(args.check)
+        print(report.text())
+        return 0 if report.ok else 1
+    missing = [f"--{k}" for k in ("agent", "scenario", "out") if getattr(args, k) is None]
+    if missing:
+        parser.error(f"the following arguments are required: {', '.join(missing)} (or --check AGENT)")
     try:
         prepare_output_dir(args.out)  # before minutes of evaluation, not after
         scenarios = list(SCENARIO_NAMES) if args.scenario == "all" else [get_scenario(args.scenario).name]
