@@ -121,6 +121,14 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--scenario", help=f"one of {', '.join(SCENARIO_NAMES)}, or 'all'")
     parser.add_argument("--episodes", type=int_option("--episodes", 1), default=None, help="seeds per condition")
     parser.add_argument("--out", help="output folder (created)")
+    parser.add_argument(
+        "--video",
+        metavar="FILE",
+        help="write one episode of --scenario as a .gif (or .mp4) with the time, r and rider mass drawn, and exit",
+    )
+    parser.add_argument(
+        "--video-episode", type=int_option("--video-episode", 0), default=0, help="which episode (default 0)"
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -130,9 +138,19 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
         report = check_agent(args.check)
         print(report.text())
         return 0 if report.ok else 1
-    missing = [f"--{k}" for k in ("agent", "scenario", "out") if getattr(args, k) is None]
+    needed = ("agent", "scenario") if args.video is not None else ("agent", "scenario", "out")
+    missing = [f"--{k}" for k in needed if getattr(args, k) is None]
     if missing:
         parser.error(f"the following arguments are required: {', '.join(missing)} (or --check AGENT)")
+    if args.video is not None:
+        from eval.video import write_video
+
+        try:
+            print(f"wrote {write_video(args.agent, args.scenario, args.video, episode=args.video_episode)}")
+        except (ValueError, TypeError, FileNotFoundError, ImportError) as exc:
+            print(f"segway-eval: error: {exc}", file=sys.stderr)
+            return 2
+        return 0
     try:
         prepare_output_dir(args.out)  # before minutes of evaluation, not after
         scenarios = list(SCENARIO_NAMES) if args.scenario == "all" else [get_scenario(args.scenario).name]
