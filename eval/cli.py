@@ -27,7 +27,19 @@ def _print_summary(document: dict[str, Any], out: str, plots: bool = True) -> No
         score = "n/a" if r["score"] is None else f"{r['score']:.3f}"
         ci = "" if r["score_ci"] is None else f"[{r['score_ci'][0]:.2f}, {r['score_ci'][1]:.2f}]"
         print(f"{i:>4}  {r['agent']:<16} {r['env_id']:<18} {score:>7}  {ci}")
-    print(f"wrote {out}/LEADERBOARD.md, leaderboard.csv, leaderboard.json" + (" and the PNG plots" if plots else ""))
+    print(
+        f"wrote {out}/LEADERBOARD.md, leaderboard.csv, leaderboard.json, index.html"
+        + (" and the PNG plots" if plots else "")
+    )
+
+
+def _animations(specs: Sequence[Any], board: Any) -> dict[str, bytes]:
+    """A short GIF per board row (the specs in the board's order: MRAC last when it was added)."""
+    from eval.html import write_animations
+    from eval.registry import REFERENCE_AGENT
+
+    specs = list(specs) if REFERENCE_AGENT in specs else [*specs, REFERENCE_AGENT]
+    return write_animations(specs, [a.name for a in board.agents])
 
 
 def _exit_code(board: Any, prog: str) -> int:
@@ -76,6 +88,9 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--no-frequency", action="store_true", help="skip the frequency analysis")
+    parser.add_argument(
+        "--no-animations", action="store_true", help="no per-agent animation in index.html (saves ~2 s per agent)"
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.scenarios == ["all"]:
@@ -84,8 +99,9 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
         prepare_output_dir(args.out)  # before minutes of evaluation, not after
         for s in args.scenarios:
             get_scenario(s)
+        specs = [*(agent_names() if args.agents is None else args.agents), *args.agent]
         board = run_leaderboard(
-            [*(agent_names() if args.agents is None else args.agents), *args.agent],
+            specs,
             args.scenarios,
             episodes=args.episodes,
             frequency=not args.no_frequency,
@@ -93,7 +109,8 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
             argv=["segway-leaderboard", *(sys.argv[1:] if argv is None else argv)],
             log=lambda m: print(m, file=sys.stderr),
         )
-        write_board(board, args.out, plots=not args.no_plots)
+        animations = None if args.no_animations else _animations(specs, board)
+        write_board(board, args.out, plots=not args.no_plots, animations=animations)
     except (ValueError, TypeError, FileNotFoundError, ImportError) as exc:
         print(f"segway-leaderboard: error: {exc}", file=sys.stderr)
         return 2

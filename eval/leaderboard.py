@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import BrokenExecutor
 from pathlib import Path
 from typing import Any
@@ -178,8 +178,12 @@ def write_board(
     plots: bool = True,
     title: str = "segway-gym leaderboard",
     workers: int = 2,
+    animations: Mapping[str, bytes] | None = None,
 ) -> list[Path]:
-    """Write ``LEADERBOARD.md``, ``leaderboard.csv``, ``leaderboard.json`` and the plots; return the paths.
+    """Write ``LEADERBOARD.md``, ``leaderboard.csv``, ``leaderboard.json``, the plots and ``index.html``.
+
+    ``index.html`` (:mod:`eval.html`) embeds the plots and ``animations`` (a GIF per agent name,
+    :func:`eval.html.write_animations`).
 
     Plots come first and the Markdown last, each file atomically, so an interrupted run leaves
     either the previous complete files or none. With ``workers >= 2`` the per-agent Bode figures
@@ -204,4 +208,8 @@ def write_board(
     written.append(write_json(out / "leaderboard.json", board.document))
     written.append(write_text(out / "leaderboard.csv", board_csv(board.document)))
     written.append(write_text(out / "LEADERBOARD.md", board_markdown(board, plot_names, title)))
+    from eval.html import board_html
+
+    pngs = [p for p in written if p.suffix == ".png"]
+    written.append(write_text(out / "index.html", board_html(board.document, pngs, animations, title)))
     return written

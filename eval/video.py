@@ -41,8 +41,13 @@ def _episode(agent: Any, scenario_name: str, episode: int) -> tuple[Any, Any]:
     return spec, run.episodes[0]
 
 
-def render_frames(agent: Any, scenario: str, episode: int = 0, fps: int = 20) -> list[NDArray[np.uint8]]:
-    """The frames (``(height, width, 3)`` uint8) of ``agent`` on episode ``episode`` of ``scenario``."""
+def render_frames(
+    agent: Any, scenario: str, episode: int = 0, fps: int = 20, seconds: float | None = None
+) -> list[NDArray[np.uint8]]:
+    """The frames (``(height, width, 3)`` uint8) of ``agent`` on episode ``episode`` of ``scenario``.
+
+    ``seconds``: only the episode's first that many simulated seconds (default: all of it).
+    """
     from PIL import Image, ImageDraw, ImageFont
 
     from eval.registry import agent_name, resolve_agent
@@ -60,7 +65,8 @@ def render_frames(agent: Any, scenario: str, episode: int = 0, fps: int = 20) ->
     frames = []
     name = agent_name(built)
     font = ImageFont.load_default(size=11)
-    for k in range(0, len(traj.time), every):
+    last = len(traj.time) if seconds is None else int(np.searchsorted(traj.time, seconds, side="right"))
+    for k in range(0, last, every):
         raw = renderer.draw(traj.state[k], float(traj.reference[k]), float(spec.rider_mass))
         assert raw is not None  # rgb_array mode returns the frame
         image = Image.fromarray(raw).resize(SIZE)
