@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 from agents.linear_policy import POLICY_FILE, LinearPolicyAgent, check_memory, feature_dim, position_entries
 from segway_env.formulation import TrainingReferences
 from train.artefacts import git_commit, write_json_atomic
+from train.interrupt import deferred_interrupts, stop_requested
 
 __all__ = ["OBJECTIVES", "ARSConfig", "draw_scenario", "episode_objective", "main", "train_ars"]
 
@@ -365,6 +366,8 @@ def train_ars(cfg: ARSConfig, seed: int, out: Path, log: Any = print, resume: bo
             "cpu_seconds": time.process_time() - cpu0,
         }
         write_json_atomic(path, state)
+        if stop_requested():  # Ctrl-C / SIGTERM (train.interrupt): stop after the iteration's checkpoint
+            raise KeyboardInterrupt
     agent = LinearPolicyAgent(best[1], best[2], cfg.observe, out.name, cfg.history, cfg.filters)
     write_json_atomic(out / POLICY_FILE, agent.to_dict())
     run = {
@@ -521,7 +524,8 @@ def main(argv: list[str] | None = None) -> int:
         for s, run_dir, resume in todo:
             checkpoint = run_dir / CHECKPOINT_FILE
             try:
-                train_ars(cfg, s, run_dir, log=_log, resume=resume)
+                with deferred_interrupts():  # a signal only sets a flag; the loop stops at an iteration's end
+                    train_ars(cfg, s, run_dir, log=_log, resume=resume)
             except KeyboardInterrupt:
                 kept = f"{checkpoint} kept, continue with --resume" if checkpoint.is_file() else "no iteration finished"
                 print(f"\nseed {s}: interrupted; {kept}", file=sys.stderr)

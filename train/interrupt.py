@@ -18,7 +18,7 @@ from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
-__all__ = ["EXIT_INTERRUPTED", "StopRequest", "deferred_interrupts", "stop_callback"]
+__all__ = ["EXIT_INTERRUPTED", "StopRequest", "deferred_interrupts", "stop_callback", "stop_requested"]
 
 #: Exit status of an interrupted run (128 + SIGINT, what shells report for Ctrl-C).
 EXIT_INTERRUPTED = 130
@@ -76,6 +76,11 @@ def deferred_interrupts() -> Iterator[StopRequest]:
         _active = None
         for s, handler in previous.items():
             signal.signal(s, handler)
+
+
+def stop_requested() -> bool:
+    """Whether a signal arrived inside the active :func:`deferred_interrupts` block (for loops without SB3)."""
+    return _active is not None and _active.requested
 
 
 def stop_callback(request: StopRequest) -> Any:
