@@ -135,10 +135,11 @@ def test_resume_after_a_signal_finishes_the_run(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_signals_at_50_random_moments_each_leave_a_checkpoint(tmp_path: Path) -> None:
     """SIGTERM and SIGINT alternately, at moments drawn uniformly over a whole training with evaluations."""
-    cfg = _config(steps=6 * ROLLOUT, eval_freq=2 * ROLLOUT)
-    started = time.perf_counter()
-    _run(cfg, tmp_path / "timing", train_callbacks.evaluator_callbacks(cfg, tmp_path / "timing"))
-    duration = time.perf_counter() - started
+    cfg = _config(steps=4 * ROLLOUT, eval_freq=3 * ROLLOUT)  # start-up, 4 rollouts and updates, 1 evaluation
+    for warm in ("cold", "warm"):  # the first run also compiles and scores the reference: time the second
+        started = time.perf_counter()
+        _run(cfg, tmp_path / warm, train_callbacks.evaluator_callbacks(cfg, tmp_path / warm))
+        duration = time.perf_counter() - started
     rng = np.random.default_rng(1_000_024)
     stopped = 0
     for k, delay in enumerate(rng.uniform(0.0, duration, size=50)):
@@ -154,7 +155,11 @@ def test_signals_at_50_random_moments_each_leave_a_checkpoint(tmp_path: Path) ->
         assert request.signum == sig
         stopped += early
         steps = _assert_loadable_checkpoint(out, cfg)
-        assert (steps < cfg.n_timesteps) if early else (out / "model.zip").is_file(), f"moment {k}, {delay:.2f} s"
+        finished = (out / "run.json").is_file() and (out / "model.zip").is_file()
+        # Stopped early with a checkpoint of the steps so far, or (a signal after the last update) finished whole.
+        assert (early and steps < cfg.n_timesteps and not finished) or (steps == cfg.n_timesteps and finished), (
+            f"moment {k} ({delay:.2f} s): raised {early}, checkpoint at {steps} steps, finished {finished}"
+        )
     assert stopped >= 25, f"only {stopped} of 50 moments fell inside the training"
 
 
