@@ -14,6 +14,7 @@ time grid, :class:`ReferenceTables`) and, for fixed pushes, the push force.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -97,6 +98,8 @@ def check_options(config: EnvConfig, options: Mapping[str, Any] | None) -> dict[
         parsed["initial_state"] = state
     if "rider_mass" in options:
         mass = as_number("options['rider_mass']", options["rider_mass"], " in kg (e.g. 80.0)")
+        if not (math.isfinite(mass) and mass > 0):
+            raise ValueError(f"options['rider_mass'] must be a finite number > 0, got {mass!r} kg")
         config.check_rider_mass("options['rider_mass']", mass)
         if config.mass_step is not None and mass + config.mass_step.delta <= 0:
             raise ValueError(
@@ -281,11 +284,11 @@ def evaluate_reference(reference: Reference, times: FloatArray) -> tuple[FloatAr
         r_arr = np.asarray(r, dtype=np.float64)
         rd_arr = np.asarray(r_dot, dtype=np.float64)
         if r_arr.shape == times.shape and rd_arr.shape == times.shape:
-            return _finite_reference(r_arr, rd_arr, times)
+            return r_arr, rd_arr
     except (TypeError, ValueError):
         pass
     pairs = np.array([_reference_pair(reference, float(t)) for t in times], dtype=np.float64).reshape(-1, 2)
-    return _finite_reference(pairs[:, 0].copy(), pairs[:, 1].copy(), times)
+    return pairs[:, 0].copy(), pairs[:, 1].copy()
 
 
 def _reference_pair(reference: Reference, t: float) -> tuple[float, float]:
@@ -298,17 +301,6 @@ def _reference_pair(reference: Reference, t: float) -> tuple[float, float]:
             f"a reference callable must return the pair (r, r_dot) in m and m/s, got {out!r} "
             f"({type(out).__name__}) at t={t} s; return e.g. (r, 0.0) for a position held at r"
         ) from exc
-
-
-def _finite_reference(r: FloatArray, r_dot: FloatArray, times: FloatArray) -> tuple[FloatArray, FloatArray]:
-    bad = ~(np.isfinite(r) & np.isfinite(r_dot))
-    if np.any(bad):
-        k = int(np.argmax(bad))
-        raise ValueError(
-            f"the reference returned a non-finite value at t={times[k]} s: r={r[k]}, r_dot={r_dot[k]}; "
-            "a reference must be finite on the whole episode"
-        )
-    return r, r_dot
 
 
 def fixed_push_table(pushes: Sequence[Push], times: FloatArray) -> FloatArray:

@@ -73,7 +73,9 @@ def test_dt_too_long_for_the_unstable_pole_is_refused() -> None:
     ):
         gym.make("Segway-v0", dt=1.0)
     limit = MAX_POLE_DT / pole
-    EnvConfig(dt=0.99 * limit)  # just inside: accepted
+    EnvConfig(dt=0.99 * limit, rider_mass_range=None)  # just inside for the 100 kg rider: accepted
+    with pytest.raises(ValueError, match=r"rider_mass_range high=140\.0 kg is outside the rider masses"):
+        EnvConfig(dt=0.99 * limit)  # but a 140 kg rider's faster pole is not resolved at that dt
     with pytest.raises(ValueError, match="too long"):
         EnvConfig(dt=1.01 * limit)
     with pytest.raises(TypeError, match="dt must be a real number"):

@@ -21,7 +21,7 @@ def test_a_float_returning_reference_names_the_expected_pair() -> None:
 
 def test_a_non_finite_reference_is_refused_with_its_time() -> None:
     env = gym.make("Segway-v0", reference=lambda t: (math.inf if t > 0.05 else 0.0, 0.0))
-    with pytest.raises(ValueError, match=r"non-finite value at t=0\.06"):
+    with pytest.raises(ValueError, match=r"returned a non-finite value at t=0\.06 s"):
         env.reset(seed=0)
 
 

@@ -23,7 +23,7 @@ def test_the_heaviest_rider_is_where_the_pole_meets_the_sampling_limit() -> None
     assert EnvConfig(dt=0.005).rider_mass_limits[1] > high  # a faster sampling resolves heavier riders
 
 
-@pytest.mark.parametrize("mass", [1e6, 1e-6, 0.5, float("inf")])
+@pytest.mark.parametrize("mass", [1e6, 1e-6, 0.5])
 def test_reset_refuses_an_absurd_rider_mass_with_the_range(mass: float) -> None:
     env = gym.make("Segway-v0")
     with pytest.raises(
