@@ -27,7 +27,19 @@ def _print_summary(document: dict[str, Any], out: str, plots: bool = True) -> No
         score = "n/a" if r["score"] is None else f"{r['score']:.3f}"
         ci = "" if r["score_ci"] is None else f"[{r['score_ci'][0]:.2f}, {r['score_ci'][1]:.2f}]"
         print(f"{i:>4}  {r['agent']:<16} {r['env_id']:<18} {score:>7}  {ci}")
-    print(f"wrote {out}/LEADERBOARD.md, leaderboard.csv, leaderboard.json" + (" and the PNG plots" if plots else ""))
+    print(
+        f"wrote {out}/LEADERBOARD.md, leaderboard.csv, leaderboard.json, index.html"
+        + (" and the PNG plots" if plots else "")
+    )
+
+
+def _animations(specs: Sequence[Any], board: Any) -> dict[str, bytes]:
+    """A short GIF per board row (the specs in the board's order: MRAC last when it was added)."""
+    from eval.html import write_animations
+    from eval.registry import REFERENCE_AGENT
+
+    specs = list(specs) if REFERENCE_AGENT in specs else [*specs, REFERENCE_AGENT]
+    return write_animations(specs, [a.name for a in board.agents])
 
 
 def _exit_code(board: Any, prog: str) -> int:
@@ -76,6 +88,9 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--no-frequency", action="store_true", help="skip the frequency analysis")
+    parser.add_argument(
+        "--no-animations", action="store_true", help="no per-agent animation in index.html (saves ~2 s per agent)"
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.scenarios == ["all"]:
@@ -84,8 +99,9 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
         prepare_output_dir(args.out)  # before minutes of evaluation, not after
         for s in args.scenarios:
             get_scenario(s)
+        specs = [*(agent_names() if args.agents is None else args.agents), *args.agent]
         board = run_leaderboard(
-            [*(agent_names() if args.agents is None else args.agents), *args.agent],
+            specs,
             args.scenarios,
             episodes=args.episodes,
             frequency=not args.no_frequency,
@@ -93,7 +109,8 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
             argv=["segway-leaderboard", *(sys.argv[1:] if argv is None else argv)],
             log=lambda m: print(m, file=sys.stderr),
         )
-        write_board(board, args.out, plots=not args.no_plots)
+        animations = None if args.no_animations else _animations(specs, board)
+        write_board(board, args.out, plots=not args.no_plots, animations=animations)
     except (ValueError, TypeError, FileNotFoundError, ImportError) as exc:
         print(f"segway-leaderboard: error: {exc}", file=sys.stderr)
         return 2
@@ -109,17 +126,48 @@ def eval_main(argv: Sequence[str] | None = None) -> int:
         description="Evaluate one agent on one scenario (or all) against MRAC and write the results.",
     )
     parser.add_argument(
+        "--check",
+        metavar="AGENT",
+        help="check an agent against the protocol (shapes, dtype, determinism, state handling, speed) and exit",
+    )
+    parser.add_argument(
         "--agent",
-        required=True,
         help=f"a registered name ({', '.join(agent_names())}), an SB3 model file path/to/model.zip "
         "(optionally algo:path.zip) or module:attribute naming an object with predict()",
     )
-    parser.add_argument("--scenario", required=True, help=f"one of {', '.join(SCENARIO_NAMES)}, or 'all'")
+    parser.add_argument("--scenario", help=f"one of {', '.join(SCENARIO_NAMES)}, or 'all'")
     parser.add_argument("--episodes", type=int_option("--episodes", 1), default=None, help="seeds per condition")
-    parser.add_argument("--out", required=True, help="output folder (created)")
+    parser.add_argument("--out", help="output folder (created)")
+    parser.add_argument(
+        "--video",
+        metavar="FILE",
+        help="write one episode of --scenario as a .gif (or .mp4) with the time, r and rider mass drawn, and exit",
+    )
+    parser.add_argument(
+        "--video-episode", type=int_option("--video-episode", 0), default=0, help="which episode (default 0)"
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
+    if args.check is not None:
+        from eval.check import check_agent
+
+        report = check_agent(args.check)
+        print(report.text())
+        return 0 if report.ok else 1
+    needed = ("agent", "scenario") if args.video is not None else ("agent", "scenario", "out")
+    missing = [f"--{k}" for k in needed if getattr(args, k) is None]
+    if missing:
+        parser.error(f"the following arguments are required: {', '.join(missing)} (or --check AGENT)")
+    if args.video is not None:
+        from eval.video import write_video
+
+        try:
+            print(f"wrote {write_video(args.agent, args.scenario, args.video, episode=args.video_episode)}")
+        except (ValueError, TypeError, FileNotFoundError, ImportError) as exc:
+            print(f"segway-eval: error: {exc}", file=sys.stderr)
+            return 2
+        return 0
     try:
         prepare_output_dir(args.out)  # before minutes of evaluation, not after
         scenarios = list(SCENARIO_NAMES) if args.scenario == "all" else [get_scenario(args.scenario).name]

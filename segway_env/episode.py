@@ -107,6 +107,7 @@ def check_options(config: EnvConfig, options: Mapping[str, Any] | None) -> dict[
         mass = as_number("options['rider_mass']", options["rider_mass"], " in kg (e.g. 80.0)")
         if not (math.isfinite(mass) and mass > 0):
             raise ValueError(f"options['rider_mass'] must be a finite number > 0, got {mass!r} kg")
+        config.check_rider_mass("options['rider_mass']", mass)
         if config.mass_step is not None and mass + config.mass_step.delta <= 0:
             raise ValueError(
                 f"mass_step.delta={config.mass_step.delta} kg would make the rider mass "
@@ -346,11 +347,20 @@ def evaluate_reference(reference: Reference, times: FloatArray) -> tuple[FloatAr
             return r_arr, rd_arr
     except (TypeError, ValueError):
         pass
-    pairs = [reference(float(t)) for t in times]
-    return (
-        np.fromiter((float(p[0]) for p in pairs), dtype=np.float64, count=len(pairs)),
-        np.fromiter((float(p[1]) for p in pairs), dtype=np.float64, count=len(pairs)),
-    )
+    pairs = np.array([_reference_pair(reference, float(t)) for t in times], dtype=np.float64).reshape(-1, 2)
+    return pairs[:, 0].copy(), pairs[:, 1].copy()
+
+
+def _reference_pair(reference: Reference, t: float) -> tuple[float, float]:
+    out = reference(t)
+    try:
+        r, r_dot = out
+        return float(r), float(r_dot)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(
+            f"a reference callable must return the pair (r, r_dot) in m and m/s, got {out!r} "
+            f"({type(out).__name__}) at t={t} s; return e.g. (r, 0.0) for a position held at r"
+        ) from exc
 
 
 def fixed_push_table(pushes: Sequence[Push], times: FloatArray) -> FloatArray:
