@@ -47,6 +47,10 @@ Scenarios (version 2 each, ``push`` version 3; version 1 pooled conditions and u
                 (nonlinear), 6 seeds per tilt.
 ``mass-step``   0.5 m, 0.35 rad/s sine; at t = 5 s the rider mass changes by +40 kg (cargo on)
                 or −40 kg (cargo off) from 100 kg, 16 seeds each.
+``tilt-edge``   hold ``r = 0`` from ``θ0 = ±f θ_lim(m)`` at rest, just past the LQR's recovery limit
+                (below), at 100, 120 and 140 kg (version 1), 4 seeds per condition.
+``heavy-step``  a long step from rest for heavy riders, the shortest the LQR cannot finish: 2.7, 2.5,
+                2.3, 2.1 m at 130, 140, 150, 160 kg (version 1), 4 seeds per condition.
 ``rigid-body``  the episodes of ``step`` (same seeds) on pymunk bodies and joints
                 (``SegwayRigid-v0``): the sim-to-sim column, ``docs/rigid_body.md``.
 ``rough-terrain`` 1 m step on a wheel rolling over 4 cm humps and 1 cm roughness
@@ -56,6 +60,30 @@ Scenarios (version 2 each, ``push`` version 3; version 1 pooled conditions and u
 ``rigid-body`` and ``rough-terrain`` are not in :data:`DEFAULT_SCENARIOS`: pymunk steps one env
 per episode (about 0.4 ms a period), so their 32 seeds cost about 13 s per agent each, more than
 the whole default board's budget allows for eleven agents; name them (or ``all``) to run them.
+
+Past the linear regime: ``tilt-edge`` and ``heavy-step``
+-------------------------------------------------------
+The other scenarios stay where linear feedback is near-optimal. These two are designed from the
+plant's limit (:mod:`eval.plant_limits`): full force ``F_max`` stops a rider tilted ``θ`` from
+rest only while ``θ < θ_lim(m) = atan(F_max / ((M + m) g))`` (0.434 rad at 100 kg, 0.374 at
+120, 0.328 at 140, 0.292 at 160 kg with 500 N), and the nominal LQR, which saturates, overshoots
+and falls backwards, fails well inside it. Each condition is the first point of a fixed grid at
+which the nominal LQR (``lqr``) no longer recovers, found by simulating the LQR alone (no other
+agent was looked at), the grid being 0.01 θ_lim in tilt and 5 cm in step length:
+
+- ``tilt-edge``: ``f`` = 0.87, 0.89, 0.90 at 100, 120, 140 kg, both signs (θ0 = ±0.378, ±0.333,
+  ±0.295 rad): every tilt lies between the LQR's recovery limit and the physical one.
+- ``heavy-step``: 2.7, 2.5, 2.3, 2.1 m at 130, 140, 150, 160 kg, from rest: beyond the 2.21 m at
+  which the LQR's first force ``|K_1| A`` reaches 500 N (:func:`eval.plant_limits.lqr_saturating_step`),
+  so the linear law is clipped from the start while ``θ_lim`` shrinks with the rider's mass.
+
+Both start from a fixed state, so the condition is exactly the one chosen (the seeds change only
+the sensor noise of agents that have some). They are *hard*: the LQR and ``lqr-ff`` (the same
+feedback) drop every rider. They stay *recoverable* and *scorable*: the grid point is inside the
+physical limit, and the normaliser (MRAC, whose reference model asks for less) keeps every rider,
+so a controller that ignores the reference or does nothing still scores far below 1 (a scenario
+where the normaliser falls would score any probe near 1). ``tests/eval/test_hard_scenarios.py``
+checks each condition against the rule.
 
 Why ``push`` has 256 seeds: an episode's cost is set by how many pushes it draws (Poisson, 5 on
 average), so the per-episode costs spread widely and, for an agent that also pays a sensor-noise
@@ -80,12 +108,14 @@ from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
+from eval.plant_limits import tilt_limit
 from eval.scenario import BACKENDS, NOMINAL_MASS, TRAINING_RANGE, EpisodeSpec, Observe, Scenario
 from segway_env import MassStep, RandomPushes, SineReference, SquareReference, StepReference
 
 __all__ = [
     "BACKENDS",
     "DEFAULT_SCENARIOS",
+    "HEAVY_STEPS",
     "MASS_GRID",
     "NOMINAL_MASS",
     "SCENARIOS",
@@ -95,6 +125,7 @@ __all__ = [
     "SINE_FIT_START",
     "SINE_OMEGAS",
     "SLOW_SINE_OMEGA",
+    "TILT_EDGE_FRACTIONS",
     "TRAINING_RANGE",
     "EpisodeSpec",
     "Observe",
@@ -130,7 +161,13 @@ SEED_BASE: dict[str, int] = {
     "mass-step": 100_000,
     "rigid-body": 10_000,  # = step's: the same episodes on the other physics
     "rough-terrain": 110_000,
+    "tilt-edge": 120_000,
+    "heavy-step": 130_000,
 }
+#: ``tilt-edge``: rider mass (kg) -> fraction f of :func:`eval.plant_limits.tilt_limit` (θ0 = ±f θ_lim).
+TILT_EDGE_FRACTIONS: dict[float, float] = {100.0: 0.87, 120.0: 0.89, 140.0: 0.90}
+#: ``heavy-step``: rider mass (kg) -> step length (m).
+HEAVY_STEPS: dict[float, float] = {130.0: 2.7, 140.0: 2.5, 150.0: 2.3, 160.0: 2.1}
 
 
 def _fmt(v: float) -> str:
@@ -269,6 +306,46 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
                         {**nominal, "reference": slow_sine, "env_kwargs": {"mass_step": MassStep(5.0, d)}},
                     )
                     for label, d in (("cargo on", 40.0), ("cargo off", -40.0))
+                ],
+            ),
+        ),
+        Scenario(
+            "tilt-edge",
+            1,
+            "hold r = 0 from θ0 = ±f·θ_lim(m) at rest, past the LQR's recovery limit, inside the physical one "
+            "θ_lim = atan(F_max / ((M + m) g)): f = "
+            + ", ".join(f"{f:g} at {_fmt(m)} kg" for m, f in TILT_EDGE_FRACTIONS.items()),
+            _repeat(
+                "tilt-edge",
+                k(4),
+                [
+                    (
+                        f"m={_fmt(m)} kg θ0={sign * f * tilt_limit(m):+.3f} rad",
+                        {
+                            "rider_mass": m,
+                            "reference": hold,
+                            "initial_state": (0.0, 0.0, sign * f * tilt_limit(m), 0.0),
+                        },
+                    )
+                    for m, f in TILT_EDGE_FRACTIONS.items()
+                    for sign in (-1.0, 1.0)
+                ],
+            ),
+        ),
+        Scenario(
+            "heavy-step",
+            1,
+            "a long step from rest for heavy riders, the shortest the LQR cannot finish: "
+            + ", ".join(f"{a:g} m at {_fmt(m)} kg" for m, a in HEAVY_STEPS.items()),
+            _repeat(
+                "heavy-step",
+                k(4),
+                [
+                    (
+                        f"m={_fmt(m)} kg A={a:g} m",
+                        {"rider_mass": m, "reference": StepReference(a), "initial_state": (0.0, 0.0, 0.0, 0.0)},
+                    )
+                    for m, a in HEAVY_STEPS.items()
                 ],
             ),
         ),
