@@ -24,11 +24,13 @@ import segway_env
 from eval.frequency import FrequencyReport
 from eval.metrics import CVAR_ALPHA, FALL_COST_RATE, summarize
 from eval.provenance import git_state, package_versions
-from eval.registry import REFERENCE_AGENT, SANITY_AGENTS
+from eval.rare import PRECISION, rare_event_table
+from eval.registry import KINDS, REFERENCE_AGENT, UNSPECIFIED
 from eval.runner import ScenarioRun
 from eval.scenarios import MASS_GRID, TRAINING_RANGE, Scenario
 from eval.scoring import BOOTSTRAP_SEED, N_BOOTSTRAP, ScoreResult, compare, condition_indices, score_agent
 from eval.seeds import seed_spread
+from eval.versus import learned_vs_classical
 
 __all__ = ["LIMITS", "AgentResult", "Board", "build_document"]
 
@@ -56,7 +58,11 @@ class AgentResult:
 
     name: str
     env_id: str
+    #: One of :data:`eval.registry.KINDS`, or :data:`eval.registry.UNSPECIFIED` (:func:`eval.registry.agent_kind`).
+    kind: str = UNSPECIFIED
     runs: dict[str, ScenarioRun | str] = field(default_factory=dict)
+    #: The runs on the fresh seeds drawn at run time (:mod:`eval.fresh`); empty when not run.
+    fresh_runs: dict[str, ScenarioRun | str] = field(default_factory=dict)
     frequency: FrequencyReport | None = None
     frequency_error: str | None = None
     #: :func:`eval.adaptation.adaptation_gain` of an agent with a frozen twin (MRAC), else ``None``.
@@ -112,8 +118,13 @@ def _conditions(run: ScenarioRun, ratios: dict[str, float] | None) -> dict[str, 
 
 
 def manifest(
-    agents: list[AgentResult], scenarios: list[Scenario], wall_time: float, argv: Sequence[str] | None
+    agents: list[AgentResult],
+    scenarios: list[Scenario],
+    wall_time: float,
+    argv: Sequence[str] | None,
+    fresh: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
+    """The board's manifest; ``fresh`` describes the fresh-seed draw (:mod:`eval.fresh`), ``None`` if none ran."""
     envs = {}
     ids = {a.env_id for a in agents} | {"Segway-v0", "SegwayMeasured-v0"}
     for env_id in sorted(ids | {s.env_id_for(i) for s in scenarios for i in ids}):
@@ -150,9 +161,11 @@ def manifest(
         },
         "scoring": "per scenario: geometric mean over conditions of mean J_c(mrac) / mean J_c(agent); "
         "overall: geometric mean over scenarios",
-        "sanity_agents": list(SANITY_AGENTS),
+        "kinds": list(KINDS),
+        "sanity_agents": [a.name for a in agents if a.kind == "sanity"],
         "scenarios": [s.manifest() for s in scenarios],
-        "agents": [{"name": a.name, "env_id": a.env_id} for a in agents],
+        "fresh_seeds": fresh,
+        "agents": [{"name": a.name, "env_id": a.env_id, "kind": a.kind} for a in agents],
         "packages": package_versions(),
         "git": git_state(),
         "machine": {
@@ -175,21 +188,57 @@ def _resolved(order: list[str], scores: dict[str, ScoreResult], key: str) -> lis
     return out
 
 
+def _costs(runs: dict[str, ScenarioRun | str], scenarios: list[Scenario]) -> dict[str, Any]:
+    return {s.name: (r.condition_costs if isinstance(r := runs.get(s.name), ScenarioRun) else None) for s in scenarios}
+
+
+def _fell(run: ScenarioRun) -> float:
+    return float(np.mean([bool(e.metrics["fell"]) for e in run.episodes]))
+
+
+def _fresh(a: AgentResult, scenarios: list[Scenario], ref_costs: dict[str, Any]) -> dict[str, Any]:
+    """A row's scores on the fresh seeds (:mod:`eval.fresh`), overall and per scenario."""
+    score = score_agent(_costs(a.fresh_runs, scenarios), ref_costs)
+    per: dict[str, Any] = {}
+    for s in scenarios:
+        run, sc = a.fresh_runs.get(s.name), score.per_scenario.get(s.name)
+        if isinstance(run, ScenarioRun):
+            per[s.name] = {
+                "score": sc[0] if sc else None,
+                "score_ci": [sc[1], sc[2]] if sc else None,
+                "episodes": len(run.episodes),
+                "fall_rate": _fell(run),
+            }
+    return {
+        "score": score.overall[0] if score.overall else None,
+        "score_ci": [score.overall[1], score.overall[2]] if score.overall else None,
+        "scenarios": per,
+    }
+
+
+def _normaliser(ref: AgentResult | None, runs_of: str, scenarios: list[Scenario]) -> dict[str, Any]:
+    runs = {} if ref is None else getattr(ref, runs_of)
+    return {
+        s.name: (r.condition_costs, _fell(r)) if isinstance(r := runs.get(s.name), ScenarioRun) else None
+        for s in scenarios
+    }
+
+
 def build_document(agents: list[AgentResult], scenarios: list[Scenario], manifest: dict[str, Any]) -> dict[str, Any]:
-    """The JSON-ready document of a board: ranked rows, resolved differences and the manifest."""
+    """The JSON-ready document of a board: ranked rows, resolved differences and the manifest.
+
+    Besides the rows it holds the best learned row against the best classical one
+    (:mod:`eval.versus`) and the normaliser's precision per scenario (:mod:`eval.rare`); rows
+    carry their fresh-seed scores where the board ran fresh seeds (:mod:`eval.fresh`).
+    """
     by_name = {a.name: a for a in agents}
     ref = by_name.get(REFERENCE_AGENT)
-
-    def costs(runs: dict[str, ScenarioRun | str]) -> dict[str, Any]:
-        return {
-            s.name: (r.condition_costs if isinstance(r := runs.get(s.name), ScenarioRun) else None) for s in scenarios
-        }
-
-    ref_costs = costs(ref.runs) if ref is not None else {s.name: None for s in scenarios}
+    ref_costs = _costs(ref.runs, scenarios) if ref is not None else {s.name: None for s in scenarios}
+    fresh_ref = _costs(ref.fresh_runs, scenarios) if ref is not None else {s.name: None for s in scenarios}
     rows = []
     scores: dict[str, ScoreResult] = {}
     for a in agents:
-        score = scores[a.name] = score_agent(costs(a.runs), ref_costs)
+        score = scores[a.name] = score_agent(_costs(a.runs, scenarios), ref_costs)
         scen: dict[str, Any] = {}
         for s in scenarios:
             run = a.runs.get(s.name)
@@ -210,17 +259,20 @@ def build_document(agents: list[AgentResult], scenarios: list[Scenario], manifes
         row: dict[str, Any] = {
             "agent": a.name,
             "env_id": a.env_id,
-            "sanity": a.name in SANITY_AGENTS,
+            "kind": a.kind,
+            "sanity": a.kind == "sanity",
             "score": score.overall[0] if score.overall else None,
             "score_ci": [score.overall[1], score.overall[2]] if score.overall else None,
             "scenarios_scored": len(score.scored),
             "scenarios": scen,
             "frequency": a.frequency.summary() if a.frequency is not None else {"source": a.frequency_error},
         }
+        if a.fresh_runs:
+            row["fresh"] = _fresh(a, scenarios, fresh_ref)
         if a.adaptation is not None:
             row["adaptation"] = a.adaptation
         if a.seed_runs:
-            others = {label: score_agent(costs(runs), ref_costs) for label, runs in a.seed_runs.items()}
+            others = {label: score_agent(_costs(runs, scenarios), ref_costs) for label, runs in a.seed_runs.items()}
             spread = seed_spread(a.seed_label or "shipped", score, others)
             if spread is not None:
                 row["seeds"] = spread
@@ -233,5 +285,19 @@ def build_document(agents: list[AgentResult], scenarios: list[Scenario], manifes
         ranked = [r for r in rows if r["scenarios"][s.name]["score"] is not None]
         ranked.sort(key=lambda r: -r["scenarios"][s.name]["score"])
         resolved[s.name] = _resolved([r["agent"] for r in ranked], scores, s.name)
-    document: dict[str, Any] = _clean({"manifest": manifest, "rows": rows, "resolved": resolved})
+    keys = ["overall", *(s.name for s in scenarios)]
+    document: dict[str, Any] = _clean(
+        {
+            "manifest": manifest,
+            "rows": rows,
+            "resolved": resolved,
+            "learned_vs_classical": learned_vs_classical(rows, scores, keys),
+            "rare_events": {
+                "bound": PRECISION,
+                "scenarios": rare_event_table(
+                    _normaliser(ref, "runs", scenarios), _normaliser(ref, "fresh_runs", scenarios)
+                ),
+            },
+        }
+    )
     return document

@@ -22,11 +22,22 @@ __all__ = ["eval_main", "leaderboard_main"]
 
 def _print_summary(document: dict[str, Any], out: str, plots: bool = True) -> None:
     rows = document["rows"]
-    print(f"{'rank':>4}  {'agent':<16} {'env':<18} {'score':>7}  95 % CI")
+
+    def cell(entry: dict[str, Any] | None) -> str:
+        if entry is None or entry["score"] is None:
+            return f"{'n/a':>7} {'':<12}"
+        return f"{entry['score']:>7.3f} [{entry['score_ci'][0]:.2f}, {entry['score_ci'][1]:.2f}]"
+
+    print(f"{'rank':>4}  {'agent':<16} {'kind':<11} {'env':<18} {'score':>7} {'95 % CI':<12}  fresh seeds")
     for i, r in enumerate(rows, 1):
-        score = "n/a" if r["score"] is None else f"{r['score']:.3f}"
-        ci = "" if r["score_ci"] is None else f"[{r['score_ci'][0]:.2f}, {r['score_ci'][1]:.2f}]"
-        print(f"{i:>4}  {r['agent']:<16} {r['env_id']:<18} {score:>7}  {ci}")
+        print(f"{i:>4}  {r['agent']:<16} {r['kind']:<11} {r['env_id']:<18} {cell(r)}  {cell(r.get('fresh'))}")
+    versus = document.get("learned_vs_classical", {}).get("overall")
+    if versus is not None:
+        lo, hi = versus["ratio_ci"]
+        print(
+            f"best learned vs best classical: {versus['learned']} / {versus['classical']} = "
+            f"{versus['ratio']:.3f} [{lo:.2f}, {hi:.2f}]"
+        )
     print(f"wrote {out}/LEADERBOARD.md, leaderboard.csv, leaderboard.json" + (" and the PNG plots" if plots else ""))
 
 
@@ -60,6 +71,20 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="seeds per condition (default: each scenario's)",
     )
+    parser.add_argument(
+        "--fresh-seeds",
+        type=int_option("--fresh-seeds", 0),
+        default=None,
+        metavar="K",
+        help="also run every scenario on K fresh seeds per condition drawn at run time, disjoint from the published "
+        "ones (default: a quarter of each scenario's seeds, at least 2; 0: none)",
+    )
+    parser.add_argument(
+        "--fresh-entropy",
+        type=int_option("--fresh-entropy", 0),
+        default=None,
+        help="the entropy to draw the fresh seeds from (default: the OS's; a board's manifest records it)",
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--no-frequency", action="store_true", help="skip the frequency analysis")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -78,6 +103,8 @@ def leaderboard_main(argv: Sequence[str] | None = None) -> int:
             progress=not args.quiet,
             argv=["segway-leaderboard", *(sys.argv[1:] if argv is None else argv)],
             log=lambda m: print(m, file=sys.stderr),
+            fresh_seeds="auto" if args.fresh_seeds is None else args.fresh_seeds,
+            fresh_entropy=args.fresh_entropy,
         )
         write_board(board, args.out, plots=not args.no_plots)
     except (ValueError, TypeError, FileNotFoundError, ImportError) as exc:

@@ -10,6 +10,7 @@ layout is :data:`eval.schema.LEADERBOARD_SCHEMA`.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -21,10 +22,12 @@ import segway_env
 from eval.adaptation import adaptation_gain
 from eval.atomic import write_json, write_text
 from eval.board import LIMITS, AgentResult, Board, build_document, manifest
+from eval.fresh import FRESH_SEED_MIN, default_fresh_episodes, draw_entropy, fresh_scenario
+from eval.fresh import fresh_seeds as fresh_seeds_for
 from eval.markdown import board_csv, board_markdown
 from eval.pool import FrequencyOutcome, analyse, analyse_spec, executor, one_torch_thread
 from eval.progress import Progress
-from eval.registry import REFERENCE_AGENT, agent_env_id, agent_name, agent_names, resolve_agent
+from eval.registry import REFERENCE_AGENT, agent_env_id, agent_kind, agent_name, agent_names, resolve_agent
 from eval.runner import run_batch
 from eval.scenarios import DEFAULT_SCENARIOS, Scenario, get_scenario, scenario_with_episodes
 from eval.seeds import seed_variants
@@ -65,6 +68,8 @@ def run_leaderboard(
     argv: Sequence[str] | None = None,
     log: Callable[[str], None] | None = None,
     workers: int = 2,
+    fresh_seeds: int | str | None = None,
+    fresh_entropy: int | None = None,
 ) -> Board:
     """Evaluate ``agents`` on ``scenarios`` and score them against MRAC.
 
@@ -91,6 +96,13 @@ def run_leaderboard(
         ``n - 1`` ``spawn`` workers (:mod:`eval.pool`) run the frequency analyses of the agents given
         by a string spec (agent objects are analysed here after the rollouts). The results are the
         same either way.
+    fresh_seeds : int, "auto" or None
+        Also run every scenario on fresh seeds drawn at run time (:mod:`eval.fresh`): that many
+        per condition, ``"auto"`` for :func:`eval.fresh.default_fresh_episodes` of each scenario;
+        ``None`` or 0: no fresh run. They run in the same batch as the published seeds.
+    fresh_entropy : int, optional
+        The entropy the fresh seeds are drawn from (default: drawn from the OS, recorded in the
+        manifest; pass a recorded one to replay a board's fresh seeds).
     """
     _check_workers(workers)
     start = time.perf_counter()
@@ -108,13 +120,15 @@ def run_leaderboard(
     scen = [s if isinstance(s, Scenario) else get_scenario(s) for s in scenarios]
     if episodes is not None:
         scen = [scenario_with_episodes(s, episodes) for s in scen]
+    fresh, fresh_doc = _fresh_scenarios(scen, fresh_seeds, fresh_entropy)
     results = [
-        AgentResult(n, agent_env_id(a), seed_label=getattr(a, "seed_label", None))
-        for n, a in zip(names, built, strict=True)
+        AgentResult(n, agent_env_id(a), agent_kind(s, a), seed_label=getattr(a, "seed_label", None))
+        for n, s, a in zip(names, specs, built, strict=True)
     ]
     # Other training seeds of a multi-seed entry run on the same episodes; they are scored, not ranked.
     variants = [(i, label, v) for i, a in enumerate(built) for label, v in seed_variants(a).items()]
     total = sum(len(s.episodes) * round(s.duration / segway_env.DT) for s in scen) * (len(built) + len(variants))
+    total += sum(len(s.episodes) * round(s.duration / segway_env.DT) for s in fresh) * len(built)
     bar = Progress(total, enabled=progress)
     pool = executor(workers - 1) if frequency and workers >= 2 else None
     try:
@@ -122,11 +136,19 @@ def run_leaderboard(
             i: pool.submit(analyse_spec, s) for i, s in enumerate(specs) if pool is not None and isinstance(s, str)
         }
         bar.label = f"{len(built)} agents x {len(scen)} scenarios"
-        runs = run_batch([*built, *(v for _, _, v in variants)], scen, progress=bar.update)
+        # One batch: the fresh episodes are rows beside the published ones (variants run published seeds only).
+        fresh_names = {f.name for f in fresh}
+        runs = run_batch(
+            [*built, *(v for _, _, v in variants)],
+            [*scen, *fresh],
+            progress=bar.update,
+            pairs=lambda i, s: i < len(built) or s.name not in fresh_names,
+        )
         for (i, label, _), r in zip(variants, runs[len(built) :], strict=True):
             results[i].seed_runs[label] = {s.name: r[s.name] for s in scen}
         for res, r, agent in zip(results, runs[: len(built)], built, strict=True):
             res.runs = {s.name: r[s.name] for s in scen}
+            res.fresh_runs = {s.name: r[f.name] for s, f in zip(scen, fresh, strict=True)} if fresh else {}
             res.adaptation = adaptation_gain(agent, res.runs)
             for s in scen:
                 msg = r[s.name]
@@ -151,8 +173,31 @@ def run_leaderboard(
             pool.shutdown(cancel_futures=True)
         bar.close()
     wall = time.perf_counter() - start
-    man = manifest(results, scen, wall, argv)
+    man = manifest(results, scen, wall, argv, fresh_doc)
     return Board(results, scen, build_document(results, scen, man), wall)
+
+
+#: Appended to a fresh scenario's name inside the batch, so its runs stay apart from the published ones.
+_FRESH_TAG = " (fresh)"
+
+
+def _fresh_scenarios(
+    scen: list[Scenario], fresh_seeds: int | str | None, entropy: int | None
+) -> tuple[list[Scenario], dict[str, Any] | None]:
+    """The fresh twin of every scenario (:mod:`eval.fresh`), in ``scen``'s order, and the manifest's record."""
+    if fresh_seeds is None or fresh_seeds == 0:
+        return [], None
+    if fresh_seeds != "auto" and (not isinstance(fresh_seeds, int) or isinstance(fresh_seeds, bool) or fresh_seeds < 0):
+        raise ValueError(f"fresh_seeds must be an int >= 0, 'auto' or None, got {fresh_seeds!r}; e.g. fresh_seeds=4")
+    source = "given" if entropy is not None else "os entropy (secrets.randbits(63))"
+    entropy = draw_entropy() if entropy is None else entropy
+    out, record = [], {}
+    for s in scen:
+        n = default_fresh_episodes(s) if fresh_seeds == "auto" else int(fresh_seeds)
+        seeds = fresh_seeds_for(entropy, s.name, n)
+        out.append(dataclasses.replace(fresh_scenario(s, seeds), name=s.name + _FRESH_TAG))
+        record[s.name] = {"episodes_per_condition": n, "seeds": list(seeds)}
+    return out, {"entropy": entropy, "source": source, "seed_min": FRESH_SEED_MIN, "scenarios": record}
 
 
 def _check_workers(workers: int) -> None:

@@ -59,6 +59,106 @@ def _resolved_section(doc: dict[str, Any], scen: list[str]) -> list[str]:
     return out
 
 
+def _score(entry: dict[str, Any]) -> str:
+    return "n/a" if entry.get("score") is None else f"{entry['score']:.3f}"
+
+
+def _fresh_cell(row: dict[str, Any], scenario: str | None = None) -> str:
+    fresh = row.get("fresh")
+    if fresh is None:
+        return "—"
+    entry = fresh if scenario is None else fresh["scenarios"].get(scenario)
+    return "n/a" if entry is None else _score_cell(entry)
+
+
+def _versus_section(doc: dict[str, Any], scen: list[str]) -> list[str]:
+    """The best learned row against the best classical row, overall and per scenario (:mod:`eval.versus`)."""
+    versus = doc.get("learned_vs_classical", {})
+    if not versus:
+        return []
+
+    def line(key: str) -> str:
+        v = versus[key]
+        verdict = "resolved" if v["resolved"] else "not resolved"
+        lo, hi = v["ratio_ci"]
+        return f"{v['learned']} / {v['classical']} = {v['ratio']:.3f} [{lo:.2f}, {hi:.2f}] ({verdict})"
+
+    out = [
+        "",
+        "## Best learned vs best classical",
+        "",
+        "The best `learned` row against the best `classical` row on each key (they may be different agents on "
+        "different keys): score ratio with its 95 % paired bootstrap interval; above 1 the learned row is better.",
+        "",
+    ]
+    out += [f"- {key}: {line(key)}" for key in ("overall", *scen) if key in versus]
+    return out
+
+
+def _fresh_section(rows: list[dict[str, Any]], man: dict[str, Any], scen: list[str]) -> list[str]:
+    """Every row's scores on the fresh seeds (:mod:`eval.fresh`) beside its published ones."""
+    fresh = man.get("fresh_seeds")
+    if not fresh:
+        return []
+    counts = ", ".join(
+        f"{s} {fresh['scenarios'][s]['episodes_per_condition']}" for s in scen if s in fresh["scenarios"]
+    )
+    out = [
+        "",
+        "## Fresh seeds: every scenario again on seeds drawn at run time",
+        "",
+        f"Seeds drawn from entropy {fresh['entropy']} ({fresh['source']}), all ≥ {fresh['seed_min']}: disjoint from "
+        "the published seeds and from the tuning seeds (≥ 1 000 000). Seeds per condition: "
+        f"{counts}. A row tuned to the published seeds scores well there and less here. Each cell: "
+        "published score / fresh score [fresh 95 % CI].",
+        "",
+        "| agent | kind | overall | " + " | ".join(scen) + " |",
+        "|---|---|---|" + "---|" * len(scen),
+    ]
+    for r in rows:
+        cells = [f"{_score(r)} / {_fresh_cell(r)}"]
+        cells += [f"{_score(r['scenarios'][s])} / {_fresh_cell(r, s)}" for s in scen]
+        out.append(f"| {r['agent']} | {r['kind']} | " + " | ".join(cells) + " |")
+    return out
+
+
+def _rare_section(doc: dict[str, Any], scen: list[str]) -> list[str]:
+    """The rare-event rule (:mod:`eval.rare`) and, per scenario, the seeds that hold it."""
+    rare = doc.get("rare_events")
+    if not rare or not rare["scenarios"]:
+        return []
+    bound = rare["bound"]
+    out = [
+        "",
+        "## Rare events: enough seeds for the normaliser",
+        "",
+        f"Rule: every scenario has enough seeds that the 95 % interval of the normaliser's (MRAC's) scenario cost "
+        f"(geometric mean over conditions of its mean J, seeds resampled as for the scores) lies within ±{bound:.0%}, "
+        "on the published seeds and on the fresh ones (their half-width projected to the published count, "
+        "h·√(n_fresh/n_published)), so no score is a lottery of a few falls or pushes.",
+        "",
+        "| scenario | seeds per condition | episodes | MRAC falls | half-width | fresh: seeds, falls, half-width "
+        "→ projected | holds |",
+        "|---|---:|---:|---:|---:|---|---|",
+    ]
+    for s in scen:
+        e = rare["scenarios"].get(s)
+        if e is None:
+            continue
+        pub, f = e["published"], e.get("fresh")
+        fresh = (
+            "—"
+            if f is None
+            else f"{f['episodes_per_condition']}, {f['fall_rate']:.0%}, ±{f['half_width']:.1%} → "
+            f"±{f['projected_half_width']:.1%}"
+        )
+        out.append(
+            f"| {s} | {pub['episodes_per_condition']} | {pub['episodes']} | {pub['fall_rate']:.0%} | "
+            f"±{pub['half_width']:.1%} | {fresh} | {'yes' if e['holds'] else '**no**'} |"
+        )
+    return out
+
+
 def _seed_cell(row: dict[str, Any]) -> str:
     spread = row.get("seeds")
     if spread is None:
@@ -126,6 +226,7 @@ def _score_cell(entry: dict[str, Any]) -> str:
 
 CSV_FIELDS = [
     "agent",
+    "kind",
     "env_id",
     "scenario",
     "version",
@@ -142,7 +243,25 @@ CSV_FIELDS = [
     "J_ci_low",
     "J_ci_high",
     *[f"{m}_mean" for m in METRIC_NAMES if m not in ("fell", "J")],
+    "fresh_score",
+    "fresh_score_ci_low",
+    "fresh_score_ci_high",
+    "fresh_episodes",
+    "fresh_fall_rate",
 ]
+
+
+def _fresh_fields(entry: dict[str, Any] | None) -> dict[str, Any]:
+    if entry is None:
+        return {}
+    ci = entry["score_ci"] or [None, None]
+    return {
+        "fresh_score": entry["score"],
+        "fresh_score_ci_low": ci[0],
+        "fresh_score_ci_high": ci[1],
+        "fresh_episodes": entry.get("episodes"),
+        "fresh_fall_rate": entry.get("fall_rate"),
+    }
 
 
 def board_csv(document: dict[str, Any]) -> str:
@@ -152,20 +271,24 @@ def board_csv(document: dict[str, Any]) -> str:
     w.writeheader()
     for row in document["rows"]:
         ci = row["score_ci"] or [None, None]
+        fresh = row.get("fresh")
         w.writerow(
             {
                 "agent": row["agent"],
+                "kind": row["kind"],
                 "env_id": row["env_id"],
                 "scenario": "overall",
                 "status": "ok" if row["score"] else "n/a",
                 "score": row["score"],
                 "score_ci_low": ci[0],
                 "score_ci_high": ci[1],
+                **_fresh_fields(fresh),
             }
         )
         for name, s in row["scenarios"].items():
             rec: dict[str, Any] = {
                 "agent": row["agent"],
+                "kind": row["kind"],
                 "env_id": row["env_id"],
                 "scenario": name,
                 "status": s["status"],
@@ -189,6 +312,7 @@ def board_csv(document: dict[str, Any]) -> str:
                 for m in METRIC_NAMES:
                     if m not in ("fell", "J"):
                         rec[f"{m}_mean"] = s[m]["mean"]
+                rec.update(_fresh_fields(fresh["scenarios"].get(name) if fresh else None))
             w.writerow(rec)
     return buf.getvalue()
 
@@ -243,20 +367,25 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
         "one rider mass, one pulse amplitude, ...) of `J_c(MRAC) / J_c(agent)`, the ratio of mean tracking costs "
         "over the same seeded episodes of condition c; overall: geometric mean over the scenarios it ran. MRAC is "
         "1.0 by construction; higher is better. Brackets: 95 % paired bootstrap interval (seeds resampled jointly "
-        "over a scenario's conditions, the same resamples for every agent). Rows marked *sanity* are probes, not "
-        "contenders: `balance-only` balances with the LQR's gain and ignores the reference, `zero-force` does "
-        "nothing and falls.",
+        "over a scenario's conditions, the same resamples for every agent). Kind: `classical` (a designed control "
+        "law), `learned` (trained from data), `hybrid` (learned on top of a classical law), `sanity` (a probe, not a "
+        "contender: `balance-only` balances with the LQR's gain and ignores the reference, `zero-force` does "
+        "nothing and falls). Fresh seeds: the same scenarios on seeds drawn at run time (section below).",
         "",
         "## Overall",
         "",
-        "| rank | agent | env | score [95 % CI] | over training seeds: range; IQM [95 % CI] | scenarios scored |",
-        "|---:|---|---|---|---|---:|",
+        "| rank | agent | kind | env | score [95 % CI] | fresh seeds [95 % CI] | over training seeds: range; IQM "
+        "[95 % CI] | scenarios scored |",
+        "|---:|---|---|---|---|---|---|---:|",
     ]
     for i, r in enumerate(rows, 1):
         out.append(
-            f"| {i} | {_agent(r)} | {r['env_id']} | {_score_cell(r)} | {_seed_cell(r)} | "
-            f"{r['scenarios_scored']}/{len(scen)} |"
+            f"| {i} | {_agent(r)} | {r['kind']} | {r['env_id']} | {_score_cell(r)} | {_fresh_cell(r)} | "
+            f"{_seed_cell(r)} | {r['scenarios_scored']}/{len(scen)} |"
         )
+    out += _versus_section(doc, scen)
+    out += _fresh_section(rows, man, scen)
+    out += _rare_section(doc, scen)
     out += _seeds_section(rows)
     out += ["", "## Scores per scenario", "", "| agent | " + " | ".join(scen) + " |", "|---|" + "---|" * len(scen)]
     for r in rows:

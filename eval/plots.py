@@ -1,4 +1,4 @@
-"""PNG plots of a leaderboard: scores, step envelopes across masses, mass-sweep curves, Bode overlays.
+"""PNG plots of a leaderboard: the score heatmap, step envelopes across masses, mass-sweep curves, Bode overlays.
 
 Each figure is rendered to memory (Agg backend) and written with :func:`eval.atomic.write_bytes`.
 """
@@ -17,6 +17,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
 
 from eval.atomic import write_bytes
@@ -49,50 +50,39 @@ def _mass_colours(masses: list[float]) -> list[Any]:
 
 
 def plot_scores(board: Board, path: Path) -> Path:
-    """Overall score bars with 95 % intervals, and per-scenario scores (log scale)."""
-    rows = [r for r in board.document["rows"]]
+    """Heatmap of agents × scenarios: every score in its cell, colour on a log scale centred on MRAC's 1.
+
+    Rows are the board's rows in rank order, labelled with their kind; the first columns are the
+    overall score on the published seeds and on the fresh ones (where the board ran them).
+    """
+    rows = board.document["rows"]
     scen = [s.name for s in board.scenarios]
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(13, 0.9 + 0.55 * max(4, len(rows) * 1.6)), width_ratios=[1, 2.2])
-    names = [r["agent"] for r in rows]
-    y = np.arange(len(rows))
-    vals = [r["score"] if r["score"] is not None else np.nan for r in rows]
-    lo = [r["score"] - r["score_ci"][0] if r["score"] is not None else 0 for r in rows]
-    hi = [r["score_ci"][1] - r["score"] if r["score"] is not None else 0 for r in rows]
-    ax0.barh(y, vals, xerr=[lo, hi], color="tab:blue", alpha=0.8, capsize=4)
-    ax0.axvline(1.0, color="k", lw=0.8, ls="--")
-    ax0.set_yticks(y, names)
-    ax0.invert_yaxis()
-    ax0.set_xlabel("overall score J(MRAC)/J(agent), geometric mean")
-    ax0.set_title("Overall score (95 % bootstrap CI); MRAC = 1")
-    width = 0.8 / max(1, len(rows))
-    x = np.arange(len(scen))
+    fresh = any(r.get("fresh") for r in rows)
+    columns = ["overall", *(["overall (fresh seeds)"] if fresh else []), *scen]
+    values = np.full((len(rows), len(columns)), np.nan)
     for i, r in enumerate(rows):
-        v, el, eh = [], [], []
-        for s in scen:
-            e = r["scenarios"][s]
-            if e["score"] is None:
-                v.append(np.nan)
-                el.append(0.0)
-                eh.append(0.0)
-            else:
-                v.append(e["score"])
-                el.append(e["score"] - e["score_ci"][0])
-                eh.append(e["score_ci"][1] - e["score"])
-        ax1.bar(
-            x + (i - (len(rows) - 1) / 2) * width,
-            v,
-            width,
-            yerr=[el, eh],
-            capsize=2,
-            label=r["agent"],
-            color=_agent_colour(i, len(rows)),
-        )
-    ax1.axhline(1.0, color="k", lw=0.8, ls="--")
-    ax1.set_yscale("log")
-    ax1.set_xticks(x, scen, rotation=30, ha="right")
-    ax1.set_ylabel("score J(MRAC)/J(agent) (log)")
-    ax1.set_title("Score per scenario (95 % CI; missing bar = n/a)")
-    ax1.legend(fontsize=8)
+        cells = [r["score"], *([(r.get("fresh") or {}).get("score")] if fresh else [])]
+        cells += [r["scenarios"][s]["score"] for s in scen]
+        values[i] = [np.nan if v is None else v for v in cells]
+    logs = np.log10(values)
+    finite = logs[np.isfinite(logs)]
+    span = max(1.0, float(np.max(np.abs(finite)))) if finite.size else 1.0
+    norm = TwoSlopeNorm(vmin=-span, vcenter=0.0, vmax=span)
+    fig, ax = plt.subplots(figsize=(1.2 + 0.85 * len(columns), 1.4 + 0.42 * len(rows)))
+    cmap = plt.get_cmap("RdYlGn").with_extremes(bad="lightgrey")
+    image = ax.imshow(np.ma.masked_invalid(logs), cmap=cmap, norm=norm, aspect="auto")
+    for (i, j), v in np.ndenumerate(values):
+        text = "n/a" if not np.isfinite(v) else f"{v:.2f}" if v < 10 else f"{v:.0f}"
+        dark = np.isfinite(v) and abs(math.log10(v)) > 0.6 * span
+        ax.text(j, i, text, ha="center", va="center", fontsize=7, color="white" if dark else "black")
+    ax.set_xticks(np.arange(len(columns)), columns, rotation=35, ha="right")
+    ax.set_yticks(np.arange(len(rows)), [f"{r['agent']} ({r['kind']})" for r in rows])
+    ax.axvline(len(columns) - len(scen) - 0.5, color="k", lw=1.5)
+    ticks = [t for t in (0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0) if abs(math.log10(t)) <= span]
+    bar = fig.colorbar(image, ax=ax, ticks=[math.log10(t) for t in ticks], fraction=0.03, pad=0.02)
+    bar.ax.set_yticklabels([f"{t:g}" for t in ticks])
+    bar.set_label("score J(MRAC)/J(agent), log scale")
+    ax.set_title("Scores per scenario (MRAC = 1; higher is better; grey: n/a)")
     fig.tight_layout()
     return _save(fig, path)
 

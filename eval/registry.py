@@ -28,6 +28,16 @@ accepts, besides a registered name:
   wrapped by the user (a ``predict`` that normalises with the saved statistics);
 - ``package.module:attribute``: a Python object with ``predict``, or a zero-argument factory
   returning one.
+
+Kinds
+-----
+Every row of the board has a kind (:data:`KINDS`): ``classical`` (a designed control law),
+``learned`` (trained from data), ``hybrid`` (a learned policy on top of a classical law) or
+``sanity`` (a probe, never a contender). :func:`agent_kind` reads it from one place per source:
+the table :data:`_KIND` beside the built-in entries below, a zoo entry's ``run.json`` (its
+``"kind"``, else ``learned``: every zoo entry is trained), the agent's own ``kind`` attribute for
+objects and entry points, ``learned`` for an SB3 model file or run directory, and
+:data:`UNSPECIFIED` for an object that declares none.
 """
 
 from __future__ import annotations
@@ -35,6 +45,7 @@ from __future__ import annotations
 import difflib
 import importlib
 import importlib.metadata
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -43,10 +54,13 @@ from baselines.protocol import Agent
 
 __all__ = [
     "ENV_IDS",
+    "KINDS",
     "REFERENCE_AGENT",
     "SANITY_AGENTS",
+    "UNSPECIFIED",
     "Agent",
     "agent_env_id",
+    "agent_kind",
     "agent_name",
     "agent_names",
     "make_agent",
@@ -98,8 +112,23 @@ _REGISTRY: dict[str, AgentFactory] = {
     "balance-only": _baseline("BalanceOnlyAgent", "baselines.sanity"),
     "zero-force": _baseline("ZeroForceAgent", "baselines.sanity"),
 }
+#: The kinds of board rows; :data:`UNSPECIFIED` marks an agent object that declares none.
+KINDS: tuple[str, ...] = ("classical", "learned", "hybrid", "sanity")
+UNSPECIFIED = "unspecified"
+#: The kind of each built-in entry (zoo entries: their run.json, :func:`agent_kind`).
+_KIND: dict[str, str] = {
+    "lqr": "classical",
+    "lqr-ff": "classical",
+    "mpc": "classical",
+    "kalman-lqr": "classical",
+    "kalman-lqr-white": "classical",
+    "mrac": "classical",
+    "pid": "classical",
+    "balance-only": "sanity",
+    "zero-force": "sanity",
+}
 #: Registered sanity probes (:mod:`baselines.sanity`): shown on the board, marked, never contenders.
-SANITY_AGENTS: tuple[str, ...] = ("balance-only", "zero-force")
+SANITY_AGENTS: tuple[str, ...] = tuple(n for n, k in _KIND.items() if k == "sanity")
 _entry_points_loaded = False
 
 
@@ -131,8 +160,8 @@ def _load_entry_points() -> None:
         _REGISTRY.setdefault(ep.name, ep.load)
 
 
-def register_agent(name: str, factory: AgentFactory, *, overwrite: bool = False) -> None:
-    """Register ``factory`` (zero arguments, returns an agent) under ``name``.
+def register_agent(name: str, factory: AgentFactory, *, overwrite: bool = False, kind: str | None = None) -> None:
+    """Register ``factory`` (zero arguments, returns an agent) under ``name``, of ``kind`` (:data:`KINDS`) if given.
 
     >>> register_agent("lqr", lambda: None)
     Traceback (most recent call last):
@@ -146,6 +175,49 @@ def register_agent(name: str, factory: AgentFactory, *, overwrite: bool = False)
     if name in _REGISTRY and not overwrite:
         raise ValueError(f"agent name {name!r} is already registered; pass overwrite=True to replace it")
     _REGISTRY[name] = factory
+    _KIND.pop(name, None)
+    if kind is not None:
+        _KIND[name] = _check_kind(kind, f"register_agent({name!r}, kind=...)")
+
+
+def _check_kind(kind: object, source: str) -> str:
+    if kind not in KINDS:
+        raise ValueError(f"{source}: kind must be one of {list(KINDS)}, got {kind!r}")
+    return str(kind)
+
+
+def agent_kind(spec: Any, agent: Any) -> str:
+    """The kind (:data:`KINDS`) of the agent built from ``spec`` by :func:`resolve_agent`.
+
+    A built-in name: its entry in the registry's kind table; a zoo entry: ``"kind"`` of its
+    ``run.json``, else ``learned``; otherwise the agent's ``kind`` attribute, else ``learned`` for
+    an SB3 model file or run directory and :data:`UNSPECIFIED` for any other object.
+
+    >>> agent_kind("lqr", None), agent_kind("zero-force", None)
+    ('classical', 'sanity')
+    """
+    if isinstance(spec, str) and spec in _KIND:
+        return _KIND[spec]
+    declared = getattr(agent, "kind", None)
+    if declared is not None:
+        return _check_kind(declared, f"agent {agent_name(agent)!r}")
+    if isinstance(spec, str):
+        run_json = _zoo_run_json(spec) if spec in _REGISTRY else None
+        if run_json is not None:
+            kind = json.loads(run_json.read_text()).get("kind", "learned")
+            return _check_kind(kind, str(run_json))
+        if spec.endswith(".zip") or Path(spec).is_dir():
+            return "learned"
+    return UNSPECIFIED
+
+
+def _zoo_run_json(name: str) -> Path | None:
+    try:
+        from agents.zoo import ZOO_DIR
+    except ImportError:  # no train extra: no zoo
+        return None
+    path = ZOO_DIR / name / "run.json"
+    return path if path.is_file() else None
 
 
 def agent_names() -> tuple[str, ...]:

@@ -191,11 +191,14 @@ def _jobs(
     episodes: Sequence[EpisodeSpec] | None,
     results: list[dict[str, ScenarioRun | str]],
     raise_errors: bool,
+    pairs: Callable[[int, Scenario], bool] | None = None,
 ) -> list[_Job]:
     jobs = []
     for i, (agent, env_id) in enumerate(zip(agents, env_ids, strict=True)):
         observe = ENV_IDS[env_id]
         for scen in scenarios:
+            if pairs is not None and not pairs(i, scen):
+                continue
             if not scen.supports(observe):
                 exc = ScenarioNotApplicable(
                     f"scenario {scen.name!r} supports observations {scen.observes}, agent {agent_name(agent)!r} "
@@ -220,6 +223,7 @@ def run_batch(
     vectorize: bool = True,
     raise_errors: bool = False,
     episodes: Sequence[EpisodeSpec] | None = None,
+    pairs: Callable[[int, Scenario], bool] | None = None,
 ) -> list[dict[str, ScenarioRun | str]]:
     """Run every agent on every scenario at once; ``result[i][name]`` is agent ``i``'s run or why it is n/a.
 
@@ -235,11 +239,13 @@ def run_batch(
     A scenario that does not support an agent's observation type is n/a
     (:class:`ScenarioNotApplicable`'s message). An agent whose ``predict`` raises, or returns actions
     of the wrong shape or non-finite ones, is stopped and then run scenario by scenario, so only the
-    scenarios it fails on read "n/a: <error>"; ``raise_errors=True`` raises instead. ``episodes`` restricts every scenario to those episodes.
+    scenarios it fails on read "n/a: <error>"; ``raise_errors=True`` raises instead. ``episodes`` restricts every scenario to those episodes;
+    ``pairs(i, scenario)``, when given, says whether agent ``i`` runs ``scenario`` at all (a pair it
+    refuses has no entry in the result).
     """
     results: list[dict[str, ScenarioRun | str]] = [{} for _ in agents]
     env_ids = [agent_env_id(a) for a in agents]
-    jobs = _jobs(agents, env_ids, scenarios, episodes, results, raise_errors)
+    jobs = _jobs(agents, env_ids, scenarios, episodes, results, raise_errors, pairs)
     keyed: dict[Any, list[tuple[int, int]]] = {}
     for jn, job in enumerate(jobs):
         for e, spec in enumerate(job.specs):

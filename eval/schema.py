@@ -1,8 +1,12 @@
 """The documented layout of ``leaderboard.json`` (JSON Schema, draft 2020-12).
 
-``{"manifest": {...}, "rows": [{"agent", "env_id", "sanity", "score", "score_ci", "scenarios_scored",
+``{"manifest": {...}, "rows": [{"agent", "env_id", "kind", "sanity", "score", "score_ci", "scenarios_scored",
 "scenarios": {name: {...}}, "frequency": {...}}], "resolved": {key: [{"better", "worse", "ratio",
-"ratio_ci", "resolved"}]}}``. A scenario entry is either
+"ratio_ci", "resolved"}]}, "learned_vs_classical": {key: {"learned", "classical", "ratio", "ratio_ci",
+"resolved"}}, "rare_events": {"bound", "scenarios": {name: {"published", "fresh", "holds"}}}}``.
+``kind`` is one of :data:`eval.registry.KINDS` or ``"unspecified"``; ``sanity`` is ``kind == "sanity"``.
+A row may add ``"fresh"``: its scores on the fresh seeds (:mod:`eval.fresh`), overall and per scenario,
+and the manifest's ``"fresh_seeds"`` records their draw (``null`` when none ran). A scenario entry is either
 ``{"status": "n/a", "reason": str, "score": null, "score_ci": null}`` or ``{"status": "ok",
 "version", "score", "score_ci", "episodes", "fall_rate", "J": {mean, std, worst, cvar, ci_low,
 ci_high, n} and the same aggregate for every other metric of :data:`eval.metrics.METRIC_NAMES`,
@@ -16,12 +20,36 @@ from __future__ import annotations
 from typing import Any
 
 from eval.metrics import METRIC_NAMES
+from eval.registry import KINDS, UNSPECIFIED
 
 __all__ = ["LEADERBOARD_SCHEMA"]
 
 _NUM = {"type": ["number", "null"]}
 _CI = {"type": ["array", "null"], "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
 _OTHER_METRICS = [m for m in METRIC_NAMES if m not in ("fell", "J")]
+_SCORE = {"type": ["number", "null"], "exclusiveMinimum": 0}
+_FRESH: dict[str, Any] = {
+    "type": "object",
+    "description": "the row's scores on the fresh seeds drawn at run time (eval.fresh)",
+    "required": ["score", "score_ci", "scenarios"],
+    "properties": {
+        "score": _SCORE,
+        "score_ci": _CI,
+        "scenarios": {
+            "type": "object",
+            "additionalProperties": {
+                "type": "object",
+                "required": ["score", "score_ci", "episodes", "fall_rate"],
+                "properties": {"score": _SCORE, "score_ci": _CI, "episodes": {"type": "integer", "minimum": 1}},
+            },
+        },
+    },
+}
+_PRECISION_ENTRY: dict[str, Any] = {
+    "type": "object",
+    "required": ["episodes_per_condition", "episodes", "fall_rate", "half_width"],
+    "properties": {"half_width": {"type": "number", "minimum": 0}, "fall_rate": {"type": "number"}},
+}
 
 _OK_SCENARIO: dict[str, Any] = {
     "type": "object",
@@ -87,7 +115,7 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "title": "segway-gym leaderboard",
     "type": "object",
-    "required": ["manifest", "rows", "resolved"],
+    "required": ["manifest", "rows", "resolved", "learned_vs_classical", "rare_events"],
     "additionalProperties": False,
     "properties": {
         "manifest": {
@@ -108,8 +136,14 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
                 "machine",
                 "limits",
                 "wall_time_s",
+                "fresh_seeds",
             ],
             "properties": {
+                "fresh_seeds": {
+                    "type": ["object", "null"],
+                    "required": ["entropy", "source", "seed_min", "scenarios"],
+                    "properties": {"entropy": {"type": "integer", "minimum": 0}},
+                },
                 "envs": {
                     "type": "object",
                     "additionalProperties": {"type": "object", "required": ["version", "dt_s", "cost_weights"]},
@@ -129,6 +163,7 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
                 "required": [
                     "agent",
                     "env_id",
+                    "kind",
                     "sanity",
                     "score",
                     "score_ci",
@@ -138,9 +173,11 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
                 ],
                 "properties": {
                     "agent": {"type": "string"},
+                    "kind": {"enum": [*KINDS, UNSPECIFIED]},
                     "sanity": {"type": "boolean"},
+                    "fresh": _FRESH,
                     "env_id": {"enum": ["Segway-v0", "SegwayMeasured-v0"]},
-                    "score": {"type": ["number", "null"], "exclusiveMinimum": 0},
+                    "score": _SCORE,
                     "score_ci": _CI,
                     "scenarios_scored": {"type": "integer", "minimum": 0},
                     "scenarios": {"type": "object", "additionalProperties": {"oneOf": [_OK_SCENARIO, _NA_SCENARIO]}},
@@ -176,6 +213,34 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
                     "required": ["better", "worse", "ratio", "ratio_ci", "resolved"],
                     "properties": {"ratio_ci": _CI, "resolved": {"type": "boolean"}},
                 },
+            },
+        },
+        "learned_vs_classical": {
+            "type": "object",
+            "description": "per key ('overall' or a scenario): the best learned row against the best classical row",
+            "additionalProperties": {
+                "type": "object",
+                "required": ["learned", "classical", "ratio", "ratio_ci", "resolved"],
+                "properties": {"ratio_ci": _CI, "resolved": {"type": "boolean"}},
+            },
+        },
+        "rare_events": {
+            "type": "object",
+            "description": "the normaliser's relative 95 % half-width per scenario (eval.rare)",
+            "required": ["bound", "scenarios"],
+            "properties": {
+                "scenarios": {
+                    "type": "object",
+                    "additionalProperties": {
+                        "type": "object",
+                        "required": ["published", "holds"],
+                        "properties": {
+                            "published": _PRECISION_ENTRY,
+                            "fresh": _PRECISION_ENTRY,
+                            "holds": {"type": "boolean"},
+                        },
+                    },
+                }
             },
         },
     },

@@ -61,7 +61,7 @@ def test_writes_every_file(written: Path) -> None:
     for needle in ("## Manifest", "## Limits", "Segway-v0", "SegwayMeasured-v0", "mass grid", "commit"):
         assert needle in md
     csv_lines = (written / "leaderboard.csv").read_text().splitlines()
-    assert csv_lines[0].startswith("agent,env_id,scenario,version,status,score")
+    assert csv_lines[0].startswith("agent,kind,env_id,scenario,version,status,score")
     assert len(csv_lines) == 1 + 3 * (1 + len(SCENARIOS))
 
 
