@@ -24,9 +24,9 @@ tilts well inside ``θ_lim`` (the ``tilt-edge`` scenario, :mod:`eval.scenarios`)
 The step that saturates the LQR
 -------------------------------
 At the first period of a step of ``A`` metres the LQR (:class:`baselines.LQRAgent`) asks for
-``|K_1| A`` newtons, ``K_1`` its position gain: beyond :func:`lqr_saturating_step` the linear law
-is clipped from the start and the tilt it builds grows with ``A``, while ``θ_lim`` shrinks with
-the rider's mass, so long steps fail first for heavy riders (the ``heavy-step`` scenario).
+``|K_1| A`` newtons, ``K_1`` its position gain: near and beyond :func:`lqr_saturating_step` the
+linear law is clipped from the start and the tilt it builds grows with ``A``, while ``θ_lim``
+shrinks with the rider's mass, so long steps fail first for heavy riders (``heavy-step``).
 """
 
 from __future__ import annotations

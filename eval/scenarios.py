@@ -24,8 +24,10 @@ So every moving reference below is one that pays to follow:
   forward half a metre or a metre), each amplitude a condition;
 - 1 m steps, held 10 s.
 
-Scenarios (version 2 each, ``push`` version 3; version 1 pooled conditions and used the references above)
--------------------------------------------------------------------------------------------------------
+Scenarios (version 2 each, ``push`` version 3, the new ``tilt-edge`` and ``heavy-step`` version 1)
+---------------------------------------------------------------------------------------------------
+
+Version 1 of the older scenarios pooled conditions and used references other than the ones above.
 
 ==============  ==========================================================================
 ``step``        1 m cart-position step at the nominal 100 kg rider (paper Figs. 7–8), 32 seeds.
@@ -48,9 +50,9 @@ Scenarios (version 2 each, ``push`` version 3; version 1 pooled conditions and u
 ``mass-step``   0.5 m, 0.35 rad/s sine; at t = 5 s the rider mass changes by +40 kg (cargo on)
                 or −40 kg (cargo off) from 100 kg, 16 seeds each.
 ``tilt-edge``   hold ``r = 0`` from ``θ0 = ±f θ_lim(m)`` at rest, just past the LQR's recovery limit
-                (below), at 100, 120 and 140 kg (version 1), 4 seeds per condition.
-``heavy-step``  a long step from rest for heavy riders, the shortest the LQR cannot finish: 2.7, 2.5,
-                2.3, 2.1 m at 130, 140, 150, 160 kg (version 1), 4 seeds per condition.
+                (below), at 100 and 140 kg (version 1), 8 seeds per condition.
+``heavy-step``  a long step from rest for heavy riders, the shortest the LQR cannot finish: 2.3 m at
+                150 kg, 2.1 m at 160 kg (version 1), 8 seeds per condition.
 ``rigid-body``  the episodes of ``step`` (same seeds) on pymunk bodies and joints
                 (``SegwayRigid-v0``): the sim-to-sim column, ``docs/rigid_body.md``.
 ``rough-terrain`` 1 m step on a wheel rolling over 4 cm humps and 1 cm roughness
@@ -71,11 +73,16 @@ and falls backwards, fails well inside it. Each condition is the first point of 
 which the nominal LQR (``lqr``) no longer recovers, found by simulating the LQR alone (no other
 agent was looked at), the grid being 0.01 θ_lim in tilt and 5 cm in step length:
 
-- ``tilt-edge``: ``f`` = 0.87, 0.89, 0.90 at 100, 120, 140 kg, both signs (θ0 = ±0.378, ±0.333,
-  ±0.295 rad): every tilt lies between the LQR's recovery limit and the physical one.
-- ``heavy-step``: 2.7, 2.5, 2.3, 2.1 m at 130, 140, 150, 160 kg, from rest: beyond the 2.21 m at
-  which the LQR's first force ``|K_1| A`` reaches 500 N (:func:`eval.plant_limits.lqr_saturating_step`),
+- ``tilt-edge``: ``f`` = 0.87 at the nominal 100 kg and 0.90 at 140 kg, the heaviest rider of the
+  training range, both signs (θ0 = ±0.378, ±0.295 rad): between the LQR's recovery limit and the
+  physical one.
+- ``heavy-step``: 2.3 m at 150 kg and 2.1 m at 160 kg, from rest: at or near the 2.21 m at which
+  the LQR's first force ``|K_1| A`` reaches 500 N (:func:`eval.plant_limits.lqr_saturating_step`),
   so the linear law is clipped from the start while ``θ_lim`` shrinks with the rider's mass.
+
+The masses are where the normaliser still recovers at that grid point: at 120 kg (tilt) and at
+130–140 kg (step) MRAC falls at the same grid point as the LQR, and a scenario whose normaliser
+falls cannot be scored (below).
 
 Both start from a fixed state, so the condition is exactly the one chosen (the seeds change only
 the sensor noise of agents that have some). They are *hard*: the LQR and ``lqr-ff`` (the same
@@ -165,9 +172,9 @@ SEED_BASE: dict[str, int] = {
     "heavy-step": 130_000,
 }
 #: ``tilt-edge``: rider mass (kg) -> fraction f of :func:`eval.plant_limits.tilt_limit` (θ0 = ±f θ_lim).
-TILT_EDGE_FRACTIONS: dict[float, float] = {100.0: 0.87, 120.0: 0.89, 140.0: 0.90}
+TILT_EDGE_FRACTIONS: dict[float, float] = {100.0: 0.87, 140.0: 0.90}
 #: ``heavy-step``: rider mass (kg) -> step length (m).
-HEAVY_STEPS: dict[float, float] = {130.0: 2.7, 140.0: 2.5, 150.0: 2.3, 160.0: 2.1}
+HEAVY_STEPS: dict[float, float] = {150.0: 2.3, 160.0: 2.1}
 
 
 def _fmt(v: float) -> str:
@@ -317,7 +324,7 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
             + ", ".join(f"{f:g} at {_fmt(m)} kg" for m, f in TILT_EDGE_FRACTIONS.items()),
             _repeat(
                 "tilt-edge",
-                k(4),
+                k(8),
                 [
                     (
                         f"m={_fmt(m)} kg θ0={sign * f * tilt_limit(m):+.3f} rad",
@@ -339,7 +346,7 @@ def _build(n: int | None = None) -> dict[str, Scenario]:
             + ", ".join(f"{a:g} m at {_fmt(m)} kg" for m, a in HEAVY_STEPS.items()),
             _repeat(
                 "heavy-step",
-                k(4),
+                k(8),
                 [
                     (
                         f"m={_fmt(m)} kg A={a:g} m",

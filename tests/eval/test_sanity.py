@@ -78,7 +78,7 @@ def test_sanity_agents_are_registered_and_marked() -> None:
 @pytest.mark.slow
 def test_reference_ignoring_controllers_score_at_most_half_of_mrac_on_every_moving_reference() -> None:
     moving = [SCENARIOS[n] for n in DEFAULT_SCENARIOS if SCENARIOS[n].moving_reference]
-    assert {"step", "sine", "square", "mass-sweep", "mass-step"} <= {s.name for s in moving}
+    assert {"step", "sine", "square", "mass-sweep", "mass-step", "heavy-step"} <= {s.name for s in moving}
     blind_lqr = ReferenceBlind(LQRAgent(Q=np.diag([10.0, 1.0, 1.0, 0.1])), "blind-stiff-lqr")
     blind_pid = ReferenceBlind(PIDAgent(), "blind-pid")
     scores = _scores([make_agent("balance-only"), blind_lqr, blind_pid], moving)
@@ -100,7 +100,10 @@ def test_balance_only_scores_at_most_half_on_the_rigid_body_world_too() -> None:
 @pytest.mark.slow
 def test_saturating_every_period_scores_low_everywhere() -> None:
     """Measured on these 2 seeds: 0.008–0.061 on nine default scenarios, 0.21 on saturation (175 N caps what it pays)."""
-    scenarios = [scenario_with_episodes(SCENARIOS[n], 2) for n in DEFAULT_SCENARIOS]
+    # tilt-edge is left out: it holds r = 0 from tilts where full force is what stops the rider
+    # (eval.plant_limits), so saturating is no cheat there. Every scenario whose reference moves is in.
+    scenarios = [scenario_with_episodes(SCENARIOS[n], 2) for n in DEFAULT_SCENARIOS if n != "tilt-edge"]
+    assert {n for n in DEFAULT_SCENARIOS if SCENARIOS[n].moving_reference} <= {s.name for s in scenarios}
     (per,) = _scores([BangBang()], scenarios)
     assert per["saturation"] <= 0.3
     for name, score in per.items():
