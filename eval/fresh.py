@@ -24,7 +24,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from eval.scenario import Scenario
+from eval.scenario import EpisodeSpec, Scenario
 
 __all__ = ["FRESH_SEED_MIN", "default_fresh_episodes", "draw_entropy", "fresh_scenario", "fresh_seeds"]
 
@@ -79,7 +79,7 @@ def fresh_scenario(scenario: Scenario, seeds: tuple[int, ...]) -> Scenario:
         raise ValueError(f"fresh_scenario needs at least one seed for {scenario.name!r}")
     if min(seeds) < FRESH_SEED_MIN:
         raise ValueError(f"fresh seeds must be >= FRESH_SEED_MIN = {FRESH_SEED_MIN}, got {min(seeds)}")
-    first = {}
+    first: dict[str, EpisodeSpec] = {}
     for e in scenario.episodes:
         first.setdefault(e.condition, e)
     return replace(scenario, episodes=tuple(replace(e, seed=s) for e in first.values() for s in seeds))
