@@ -36,9 +36,12 @@ __all__ = ["LIMITS", "AgentResult", "Board", "build_document"]
 
 #: The board's own limits, printed in LEADERBOARD.md.
 LIMITS: tuple[str, ...] = (
-    "Intervals are 95 % paired bootstrap percentiles over the seeds of each scenario (32 or more episodes, split "
+    "Intervals are 95 % paired bootstrap percentiles over the seeds of each scenario (16 or more episodes, split "
     "over its conditions); the section 'Which differences are resolved' lists the pairs whose paired interval "
     "excludes 1. Scores closer than that are not distinguishable.",
+    "Fresh-seed scores come from fewer seeds than the published ones (a quarter per condition by default), so "
+    "their intervals are wider; tilt-edge and heavy-step start from fixed states, so there the fresh seeds change "
+    "only the sensor noise of agents that observe some.",
     "Every number is for the simulated model (rigid rod on a cart, upright-linearised classical designs); "
     "it says nothing about a real Segway.",
     "Deterministic actions; stochastic learned policies are scored on their mean action.",

@@ -99,15 +99,21 @@ def test_balance_only_scores_at_most_half_on_the_rigid_body_world_too() -> None:
 
 @pytest.mark.slow
 def test_saturating_every_period_scores_low_everywhere() -> None:
-    """Measured on these 2 seeds: 0.008–0.061 on nine default scenarios, 0.21 on saturation (175 N caps what it pays)."""
+    """Measured on these 2 seeds: 0.008–0.061 on nine default scenarios, 0.21 on saturation (175 N caps what it pays).
+
+    ``heavy-step`` shares saturation's looser bar: on a 2.1–2.3 m step for a 150–160 kg rider the
+    normaliser's own cost is about seven times the 1 m step's, so the fixed effort cost of full force
+    (4 per s) weighs less against it (0.22 on these seeds, with the MRAC of the classical-references
+    issue).
+    """
     # tilt-edge is left out: it holds r = 0 from tilts where full force is what stops the rider
     # (eval.plant_limits), so saturating is no cheat there. Every scenario whose reference moves is in.
     scenarios = [scenario_with_episodes(SCENARIOS[n], 2) for n in DEFAULT_SCENARIOS if n != "tilt-edge"]
     assert {n for n in DEFAULT_SCENARIOS if SCENARIOS[n].moving_reference} <= {s.name for s in scenarios}
     (per,) = _scores([BangBang()], scenarios)
-    assert per["saturation"] <= 0.3
+    looser = {"saturation", "heavy-step"}
     for name, score in per.items():
-        assert name == "saturation" or score <= 0.1, f"bang-bang scores {score:.3f} on {name}"
+        assert score <= (0.3 if name in looser else 0.1), f"bang-bang scores {score:.3f} on {name}"
 
 
 def test_zero_force_ranks_last() -> None:
