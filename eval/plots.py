@@ -72,7 +72,7 @@ def plot_scores(board: Board, path: Path) -> Path:
     cmap = plt.get_cmap("RdYlGn").with_extremes(bad="lightgrey")
     image = ax.imshow(np.ma.masked_invalid(logs), cmap=cmap, norm=norm, aspect="auto")
     for (i, j), v in np.ndenumerate(values):
-        text = "n/a" if not np.isfinite(v) else f"{v:.2f}" if v < 10 else f"{v:.0f}"
+        text = "n/a" if not np.isfinite(v) else f"{v:.0f}" if v >= 10 else f"{v:.2f}" if v >= 0.1 else f"{v:.1g}"
         dark = np.isfinite(v) and abs(math.log10(v)) > 0.6 * span
         ax.text(j, i, text, ha="center", va="center", fontsize=7, color="white" if dark else "black")
     ax.set_xticks(np.arange(len(columns)), columns, rotation=35, ha="right")
