@@ -10,8 +10,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from agents.zoo import zoo_names
 from baselines import LQRAgent
-from eval.leaderboard import board_csv, board_markdown, run_leaderboard
+from eval.leaderboard import DEFAULT_AGENTS, board_csv, board_markdown, run_leaderboard
 from eval.rare import PRECISION, half_width, rare_event_table
 from eval.registry import KINDS, SANITY_AGENTS, UNSPECIFIED, agent_kind, agent_names, register_agent
 from eval.scenarios import get_scenario, scenario_with_episodes
@@ -35,7 +36,9 @@ class Pretend:
 
 
 def test_every_registered_agent_has_a_kind_from_one_table() -> None:
-    kinds = {n: agent_kind(n, None) for n in agent_names()}
+    shipped = [*DEFAULT_AGENTS, *zoo_names()]  # other tests register agents of their own in this process
+    assert set(shipped) <= set(agent_names())
+    kinds = {n: agent_kind(n, None) for n in shipped}
     assert set(kinds.values()) <= set(KINDS)
     assert {n for n, k in kinds.items() if k == "sanity"} == set(SANITY_AGENTS) == {"balance-only", "zero-force"}
     assert kinds["lqr"] == kinds["mrac"] == kinds["mpc"] == "classical"
