@@ -16,7 +16,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["ANIMATION_SCENARIO", "ANIMATION_SECONDS", "agent_kind", "board_html", "write_animations"]
+__all__ = ["ANIMATION_SCENARIO", "ANIMATION_SECONDS", "board_html", "write_animations"]
 
 #: Scenario and length (simulated s) of each agent's animation on the page.
 ANIMATION_SCENARIO = "step"
@@ -64,28 +64,6 @@ table.board td.name, table.board td.kind, table.board td.env { text-align: left;
 """
 
 
-def agent_kind(row: Mapping[str, Any]) -> str:
-    """The row's ``kind`` if the board recorded one, else from its name.
-
-    ``reference`` (MRAC), ``sanity probe``, ``classical`` (the other registered baselines),
-    ``learned`` (a zoo entry) or ``submitted`` (anything else: a run folder, a model file, your own).
-    """
-    from agents.zoo import ZOO_DIR
-    from eval.leaderboard import DEFAULT_AGENTS
-    from eval.registry import REFERENCE_AGENT, SANITY_AGENTS
-
-    if row.get("kind"):
-        return str(row["kind"])
-    name = str(row["agent"])
-    if name == REFERENCE_AGENT:
-        return "reference"
-    if name in SANITY_AGENTS:
-        return "sanity probe"
-    if name in DEFAULT_AGENTS:
-        return "classical"
-    return "learned" if (ZOO_DIR / name).is_dir() else "submitted"
-
-
 def _data_uri(data: bytes, mime: str) -> str:
     return f"data:{mime};base64,{base64.b64encode(data).decode('ascii')}"
 
@@ -104,7 +82,7 @@ def _table(document: Mapping[str, Any]) -> str:
         cells = [
             f"<td>{rank}</td>",
             f'<td class="name">{html.escape(str(r["agent"]))}</td>',
-            f'<td class="kind">{html.escape(agent_kind(r))}</td>',
+            f'<td class="kind">{html.escape(str(r["kind"]))}</td>',
             f'<td class="env">{html.escape(str(r["env_id"]))}</td>',
             f"<td>{_num(r['score'])}</td>",
             f'<td data-sort="{ci[0] if ci else ""}">{f"[{ci[0]:.2f}, {ci[1]:.2f}]" if ci else ""}</td>',

@@ -103,37 +103,28 @@ def _baseline(class_name: str, module_name: str = "baselines", **kwargs: Any) ->
 #: The white-noise model of ``kalman-lqr-white`` and ``kalman-lqr-ff``: std of the cart force and the push, N per sample.
 _WHITE_NOISE: dict[str, float] = {"process_noise_std": 25.0, "push_noise_std": 50.0, "slope_noise_std": 0.0}
 
-_REGISTRY: dict[str, AgentFactory] = {
-    "lqr": _baseline("LQRAgent"),
-    "lqr-ff": _baseline("LQRFeedForwardAgent"),
-    "mpc": _baseline("MPCAgent"),
-    "kalman-lqr": _baseline("ObserverLQRAgent"),
-    # The filter without the terrain-force state (white cart-force and push noise only): cheaper on the
-    # default scenarios, falls more often on rough-terrain; on the board so the trade-off is visible. Its
-    # noise model (cart force 25 N, push 50 N per sample) was chosen on the training seeds (README).
-    "kalman-lqr-white": _baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE),
-    # The same filter with lqr-ff's ṙ feed-forward.
-    "kalman-lqr-ff": _baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE, feed_forward=True),
-    "mrac": _baseline("MRACAgent"),
-    "pid": _baseline("PIDAgent"),
-    "balance-only": _baseline("BalanceOnlyAgent", "baselines.sanity"),
-    "zero-force": _baseline("ZeroForceAgent", "baselines.sanity"),
-}
 #: The kinds of board rows; :data:`UNSPECIFIED` marks an agent object that declares none.
 KINDS: tuple[str, ...] = ("classical", "learned", "hybrid", "sanity")
 UNSPECIFIED = "unspecified"
-#: The kind of each built-in entry (zoo entries: their run.json, :func:`agent_kind`).
-_KIND: dict[str, str] = {
-    "lqr": "classical",
-    "lqr-ff": "classical",
-    "mpc": "classical",
-    "kalman-lqr": "classical",
-    "kalman-lqr-white": "classical",
-    "mrac": "classical",
-    "pid": "classical",
-    "balance-only": "sanity",
-    "zero-force": "sanity",
+#: The built-in entries: name -> (factory, kind). Zoo entries take their kind from run.json (:func:`agent_kind`).
+_BUILT_IN: dict[str, tuple[AgentFactory, str]] = {
+    "lqr": (_baseline("LQRAgent"), "classical"),
+    "lqr-ff": (_baseline("LQRFeedForwardAgent"), "classical"),
+    "mpc": (_baseline("MPCAgent"), "classical"),
+    "kalman-lqr": (_baseline("ObserverLQRAgent"), "classical"),
+    # The filter without the terrain-force state (white cart-force and push noise only): cheaper on the
+    # default scenarios, falls more often on rough-terrain; on the board so the trade-off is visible. Its
+    # noise model (cart force 25 N, push 50 N per sample) was chosen on training seeds (docs/agents.md).
+    "kalman-lqr-white": (_baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE), "classical"),
+    # The same filter with lqr-ff's ṙ feed-forward.
+    "kalman-lqr-ff": (_baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE, feed_forward=True), "classical"),
+    "mrac": (_baseline("MRACAgent"), "classical"),
+    "pid": (_baseline("PIDAgent"), "classical"),
+    "balance-only": (_baseline("BalanceOnlyAgent", "baselines.sanity"), "sanity"),
+    "zero-force": (_baseline("ZeroForceAgent", "baselines.sanity"), "sanity"),
 }
+_REGISTRY: dict[str, AgentFactory] = {name: factory for name, (factory, _) in _BUILT_IN.items()}
+_KIND: dict[str, str] = {name: kind for name, (_, kind) in _BUILT_IN.items()}
 #: Registered sanity probes (:mod:`baselines.sanity`): shown on the board, marked, never contenders.
 SANITY_AGENTS: tuple[str, ...] = tuple(n for n, k in _KIND.items() if k == "sanity")
 _entry_points_loaded = False

@@ -51,10 +51,10 @@ def _row(
 
 
 def _kind(agent: str) -> str:
-    """``reference`` (MRAC), ``sanity probe`` (must score low) or ``baseline`` (a classical controller)."""
-    from eval.registry import REFERENCE_AGENT, SANITY_AGENTS
+    """``reference`` (MRAC, the normaliser), else the board's kind of the agent (:func:`eval.registry.agent_kind`)."""
+    from eval.registry import REFERENCE_AGENT, agent_kind
 
-    return "reference" if agent == REFERENCE_AGENT else "sanity probe" if agent in SANITY_AGENTS else "baseline"
+    return "reference" if agent == REFERENCE_AGENT else agent_kind(agent, None)
 
 
 def _interval(value: float, ci: list[float] | None, digits: str = ".3f") -> str:

@@ -33,7 +33,7 @@ def test_the_page_is_self_contained_and_holds_every_row(page: Path) -> None:
     names = re.findall(r'<td class="name">([^<]*)</td>', text)
     assert sorted(names) == sorted(["lqr", "balance-only", "raises", "mrac"])
     kinds = dict(zip(names, re.findall(r'<td class="kind">([^<]*)</td>', text), strict=True))
-    assert kinds == {"lqr": "classical", "balance-only": "sanity probe", "mrac": "reference", "raises": "submitted"}
+    assert kinds == {"lqr": "classical", "balance-only": "sanity", "mrac": "classical", "raises": "unspecified"}
     assert text.count('src="data:image/gif;base64,') == 3  # the failing agent has no animation
     assert text.count('src="data:image/png;base64,') >= 1  # the figures
     assert "the controller is not initialised" in text  # the n/a's reason, on hover

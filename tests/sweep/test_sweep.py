@@ -73,7 +73,7 @@ def test_trial_scores_are_the_leaderboards(local_sweep: SweepRun) -> None:
     assert baselines["lqr"]["score"] == pytest.approx(rows["lqr"]["score"], rel=_REL)
     # One seed: the headline is the board's score itself, with no (zero-width) interval.
     assert baselines["lqr"]["iqm"] == pytest.approx(rows["lqr"]["score"], rel=_REL)
-    assert baselines["lqr"]["iqm_ci"] is None and baselines["lqr"]["kind"] == "baseline"
+    assert baselines["lqr"]["iqm_ci"] is None and baselines["lqr"]["kind"] == "classical"
     assert baselines["mrac"]["kind"] == "reference"
     assert baselines["mrac"]["score"] == 1.0
 
@@ -238,9 +238,9 @@ def test_a_worker_that_dies_is_reported_and_retried(tmp_path: Path) -> None:
         run_sweep(spec, tmp_path, backend="inline", inject_crashes={trial_id: 1})
 
 
-def test_sanity_probes_and_the_reference_are_not_labelled_baselines() -> None:
+def test_sanity_probes_and_the_reference_are_not_labelled_classical() -> None:
     from sweep.report import _kind
 
     assert [_kind(a) for a in ("balance-only", "zero-force", "mrac", "lqr")] == [
-        "sanity probe", "sanity probe", "reference", "baseline",
+        "sanity", "sanity", "reference", "classical",
     ]  # fmt: skip
