@@ -3,7 +3,8 @@
 Importing the package registers ``Segway-v0`` (full state) and ``SegwayMeasured-v0`` (noisy
 position and tilt only, paper Eq. 13), and their learnable formulation ``Segway-v1`` /
 ``SegwayMeasured-v1`` (error coordinates, scaled reward, training references:
-:mod:`segway_env.formulation`).
+:mod:`segway_env.formulation`), and the learned agents' training task ``SegwayTrain-v0``
+(:mod:`segway_env.train_task`).
 """
 
 from __future__ import annotations
@@ -87,6 +88,17 @@ for _id, _observe in (("Segway-v1", "state"), ("SegwayMeasured-v1", "measured"))
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs={"observe": _observe, "dt": DT},
         )
+
+# The training task of the learned agents (issue 22): the alive-bonus reward whose return is
+# const − J, segway_env/train_task.py. Its own name, not a -v1 of Segway: Gymnasium would call
+# Segway-v0 "out of date" on every make.
+if "SegwayTrain-v0" not in registry:
+    register(
+        id="SegwayTrain-v0",
+        entry_point="segway_env.train_task:SegwayTrainEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+        kwargs={"observe": "state", "dt": DT},
+    )
 
 # Gymnasium warns on every gym.make of an id whose newer version exists ("Segway-v0 is out of
 # date"); -v0 is the benchmark's scored formulation, not a deprecated one, so that warning is muted.

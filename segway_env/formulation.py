@@ -62,8 +62,13 @@ __all__ = [
 
 ObsArray = NDArray[np.float32]
 
-#: Each ``-v1`` id and the ``-v0`` id whose env (and observation) it is built on.
-BASE_IDS: dict[str, str] = {"Segway-v1": "Segway-v0", "SegwayMeasured-v1": "SegwayMeasured-v0"}
+#: Each id with ``-v1`` observations (the ``-v1`` ids and the training task ``SegwayTrain-v0``,
+#: :mod:`segway_env.train_task`) and the ``-v0`` id whose env (and observation) it is built on.
+BASE_IDS: dict[str, str] = {
+    "Segway-v1": "Segway-v0",
+    "SegwayMeasured-v1": "SegwayMeasured-v0",
+    "SegwayTrain-v0": "Segway-v0",
+}
 #: ``-c`` per control period at ``dt = 0.01`` s.
 DEFAULT_REWARD_SCALE = 100.0
 #: The reward of 2 s at 1 m of position error (``c = 1`` per s) at the default scale.

@@ -1,0 +1,138 @@
+"""``SegwayTrain-v0``: the training task of the learned agents, the evaluator's objective made learnable.
+
+The physics, references, disturbances and observation are those of ``Segway-v1``
+(:mod:`segway_env.formulation`: error coordinates ``[x − r, ẋ − ṙ, θ, θ̇, ṙ, x]``, training
+references drawn like the scored ones, with ``randomise=True`` the board's disturbance families);
+what changes is the reward. Every control period the rider is up pays
+
+.. math::
+
+    r_k = \\text{reward\\_scale} \\cdot \\Delta t \\cdot (b - c_k),
+
+an *alive bonus* ``b`` per s minus the evaluator's cost rate ``c_k`` (the ``-v0`` reward is
+``−c_k Δt``), and a fall ends the episode with no further charge. With ``b`` equal to the
+evaluator's fall charge :data:`ALIVE_BONUS` (``eval.metrics.FALL_COST_RATE``, 10 per s), the
+return of an episode of ``N`` planned periods that ran ``K`` of them is
+
+.. math::
+
+    G = \\text{reward\\_scale} \\cdot (b K \\Delta t - \\sum_k c_k \\Delta t)
+      = \\text{reward\\_scale} \\cdot (b N \\Delta t - J),
+
+fall or not (``J`` as in :mod:`eval.metrics`): maximising the return is minimising ``J``, and
+no reward depends on the time left, which the policy does not observe (``Segway-v1``'s
+``fall_cost_rate`` charges the lost time at the fall, a reward of up to ``−9 000`` from a state
+that also costs ``0`` one episode later). Rewards are bounded per period by
+``reward_scale · Δt · b`` above; the default :data:`TRAIN_REWARD_SCALE` makes that ``1``.
+
+The class is a :class:`gymnasium.Env` of its own (``gym.make("SegwayTrain-v0").unwrapped`` has
+the registered observation and reward), built around a ``Segway-v1`` env that it steps.
+
+Version History
+---------------
+- v0: alive bonus equal to the evaluator's fall charge, error coordinates, training references,
+  board disturbance families per episode by default (issue 22).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from segway_env.env import SegwayEnv
+from segway_env.formulation import TrainingReferences, make_segway_v1
+from segway_env.randomisation import FamilyEnv
+
+__all__ = ["ALIVE_BONUS", "TRAIN_REWARD_SCALE", "SegwayTrainEnv"]
+
+ObsArray = NDArray[np.float32]
+#: Alive bonus per s of upright time: the evaluator's ``FALL_COST_RATE`` (``eval.metrics``).
+ALIVE_BONUS = 10.0
+#: ``reward_scale · Δt · ALIVE_BONUS = 1`` at ``Δt = 0.01`` s: at most 1 per control period.
+TRAIN_REWARD_SCALE = 10.0
+
+
+def _positive(name: str, value: Any, example: str) -> float:
+    if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}; e.g. {example}")
+    return float(value)
+
+
+class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
+    """The alive-bonus training task (module docstring) over a ``Segway-v1`` env.
+
+    Parameters
+    ----------
+    observe : "state" or "measured"
+        ``Segway-v1`` or ``SegwayMeasured-v1`` observations.
+    alive_bonus : float
+        ``b``, reward per s of upright time before scaling (default :data:`ALIVE_BONUS`).
+    reward_scale : float
+        Multiplies the per-s reward ``b − c`` (default :data:`TRAIN_REWARD_SCALE`).
+    randomise : bool
+        One of the board's disturbance families per episode (default ``True``).
+    training_references : TrainingReferences or None
+        Per-episode references (default :class:`TrainingReferences` ``()``).
+    **v0_kwargs
+        Every ``Segway-v0`` keyword (``dt``, ``horizon``, ``reference``, ``rider_mass_range``, ...).
+    """
+
+    metadata: dict[str, Any] = SegwayEnv.metadata
+
+    def __init__(
+        self,
+        observe: Literal["state", "measured"] = "state",
+        render_mode: str | None = None,
+        *,
+        alive_bonus: float = ALIVE_BONUS,
+        reward_scale: float = TRAIN_REWARD_SCALE,
+        randomise: bool = True,
+        training_references: TrainingReferences | None = None,
+        **v0_kwargs: Any,
+    ) -> None:
+        self.alive_bonus = _positive("alive_bonus", alive_bonus, "10.0, the evaluator's FALL_COST_RATE")
+        self.reward_scale = _positive("reward_scale", reward_scale, "10.0")
+        refs: dict[str, Any] = {}
+        if "reference" not in v0_kwargs:
+            refs["training_references"] = training_references or TrainingReferences()
+        elif training_references is not None:
+            raise ValueError("pass either reference= or training_references=, not both")
+        # reward_scale 1: the inner reward is the -v0 one, −c·dt, and a fall adds nothing to it.
+        self._inner = make_segway_v1(
+            observe=observe,
+            reward_scale=1.0,
+            fall_penalty=0.0,
+            fall_cost_rate=0.0,
+            randomise=randomise,
+            render_mode=render_mode,
+            **refs,
+            **v0_kwargs,
+        )
+        self.dt = float(self._inner.get_wrapper_attr("dt"))
+        self.render_mode = render_mode
+        self.metadata = {**SegwayEnv.metadata, "render_fps": max(1, round(1.0 / self.dt))}
+        self.observation_space = self._inner.observation_space
+        self.action_space = self._inner.action_space
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[ObsArray, dict[str, Any]]:
+        super().reset(seed=seed)
+        return self._inner.reset(seed=seed, options=options)
+
+    def step(self, action: NDArray[np.float32]) -> tuple[ObsArray, float, bool, bool, dict[str, Any]]:
+        obs, minus_cost_dt, terminated, truncated, info = self._inner.step(action)
+        reward = self.reward_scale * (self.alive_bonus * self.dt + float(minus_cost_dt))
+        return obs, reward, terminated, truncated, info
+
+    def render(self) -> Any:
+        """The frame of the ``Segway-v0`` env that runs the episode (``render_mode`` as there)."""
+        base = self._inner.env
+        return (base.active if isinstance(base, FamilyEnv) else base).render()
+
+    def close(self) -> None:
+        self._inner.close()

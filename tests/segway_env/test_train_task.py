@@ -1,0 +1,113 @@
+"""SegwayTrain-v0: checkers, return = 10 (100 − J) fall or not, and falling never pays under exploration."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from numpy.typing import NDArray
+
+import segway_env  # noqa: F401 - registers the ids
+from segway_env import StepReference
+from segway_env.train_task import ALIVE_BONUS, TRAIN_REWARD_SCALE
+
+
+def _v0_observation(features: NDArray[Any]) -> NDArray[np.float32]:
+    """``[x, ẋ, θ, θ̇, r, ṙ]`` from ``v1_features``' ``[x − r, ẋ − ṙ, θ, θ̇, ṙ, x]``."""
+    e, ed, th, thd, rd, x = (float(v) for v in features)
+    return np.array([x, ed + rd, th, thd, x - e, rd], dtype=np.float32)
+
+
+def _episode(env: Any, seed: int, policy: Any, options: dict[str, Any] | None = None) -> tuple[float, float, int]:
+    """Return, J (eval.metrics: cost plus the fall charge for the lost periods) and periods run."""
+    from eval.metrics import FALL_COST_RATE
+
+    obs, _ = env.reset(seed=seed, options=options)
+    total, cost, steps, done = 0.0, 0.0, 0, False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
+        total += float(reward)
+        cost += 0.01 * sum(info["cost"].values())
+        steps += 1
+        done = terminated or truncated
+    return total, cost + (1000 - steps) * 0.01 * FALL_COST_RATE, steps
+
+
+@pytest.mark.parametrize("randomise", [False, True])
+def test_gymnasium_and_sb3_checkers_pass(randomise: bool) -> None:
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = gym.make("SegwayTrain-v0", randomise=randomise)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_checker.check_env(env.unwrapped)
+    assert env.unwrapped.observation_space == gym.make("Segway-v1").observation_space
+
+
+def test_the_alive_bonus_is_the_evaluators_fall_charge() -> None:
+    from eval.metrics import FALL_COST_RATE
+
+    assert ALIVE_BONUS == FALL_COST_RATE
+    assert TRAIN_REWARD_SCALE * 0.01 * ALIVE_BONUS == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("fall", [True, False])
+def test_the_return_is_ten_times_100_minus_j_fall_or_not(fall: bool) -> None:
+    """G = reward_scale (b N dt − J): a fall is charged by the bonus it forgoes, not by a terminal reward."""
+    from baselines import LQRAgent
+
+    env = gym.make("SegwayTrain-v0", randomise=False, reference=StepReference(1.0))
+    lqr = LQRAgent()
+    if fall:
+        total, j, steps = _episode(env, 0, lambda o: np.zeros(1, np.float32), {"initial_state": [0, 0, 0.3, 1.0]})
+        assert steps < 1000
+    else:
+        total, j, steps = _episode(env, 0, lambda o: lqr.predict(_v0_observation(o))[0])
+        assert steps == 1000
+    assert total == pytest.approx(TRAIN_REWARD_SCALE * (ALIVE_BONUS * 10.0 - j), rel=1e-9)
+
+
+def test_the_observation_is_segway_v1s() -> None:
+    v1 = gym.make("Segway-v1", reference=StepReference(1.0), rider_mass_range=None)
+    train = gym.make("SegwayTrain-v0", randomise=False, reference=StepReference(1.0), rider_mass_range=None)
+    o1, _ = v1.reset(seed=10_000)
+    ot, _ = train.reset(seed=10_000)
+    assert np.array_equal(o1, ot)
+    for _ in range(50):
+        a = np.array([0.1], dtype=np.float32)
+        assert np.array_equal(v1.step(a)[0], train.step(a)[0])
+
+
+@pytest.mark.parametrize("sigma", [0.135, 0.37])
+def test_letting_it_fall_never_beats_the_lqr_under_exploration_noise(sigma: float) -> None:
+    """a = 0 against the LQR plus Gaussian action noise of PPO's initial std (e^-2) and of e^-1, training episodes.
+
+    Under Segway-v1's default fall penalty an LQR with σ 0.37 lost to a = 0 in every episode; here a
+    fall forgoes the bonus of the time it cuts off, and staying up pays ``b − c > 0`` per s.
+    """
+    from baselines import LQRAgent
+
+    lqr = LQRAgent()
+    rng = np.random.default_rng(1_000_000)
+    env = gym.make("SegwayTrain-v0")  # training references and disturbance families
+
+    def noisy(o: NDArray[Any]) -> NDArray[np.float32]:
+        a = lqr.predict(_v0_observation(o))[0] + sigma * rng.standard_normal(1)
+        return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+    for seed in range(1_000_000, 1_000_012):
+        fallen, _, _ = _episode(env, seed, lambda o: np.zeros(1, np.float32))
+        tracked, _, _ = _episode(env, seed, noisy)
+        assert tracked > fallen, (seed, tracked, fallen)
+
+
+def test_bad_parameters_are_named() -> None:
+    with pytest.raises(ValueError, match="alive_bonus"):
+        gym.make("SegwayTrain-v0", alive_bonus=0.0)
+    with pytest.raises(ValueError, match="reward_scale"):
+        gym.make("SegwayTrain-v0", reward_scale=float("nan"))
+    with pytest.raises(ValueError, match="training_references"):
+        from segway_env.formulation import TrainingReferences
+
+        gym.make("SegwayTrain-v0", reference=StepReference(1.0), training_references=TrainingReferences())
