@@ -96,6 +96,8 @@ class LinearPolicyAgent:
         self.env_id = "Segway-v0" if observe == "state" else "SegwayMeasured-v0"
         #: Training seed of this policy and the recipe's other seeds (set by the zoo; see :mod:`eval.seeds`).
         self.seed_label: str | None = None
+        #: Env steps and CPU minutes of its training (:func:`agents.budget.training_budget` of ``run.json``).
+        self.training_budget: dict[str, float] | None = None
         self.seed_variants: dict[str, LinearPolicyAgent] = {}
 
     def features(self, obs: NDArray[np.float32], state: Any, episode_start: NDArray[Any] | None) -> tuple[NDArray[np.float64], Any]:  # fmt: skip
@@ -168,7 +170,11 @@ class LinearPolicyAgent:
             )
             run = path.parent / "run.json"
             if run.is_file():
-                agent.seed_label = f"seed {json.loads(run.read_text())['seed']}"
+                from agents.budget import training_budget
+
+                recorded = json.loads(run.read_text())
+                agent.seed_label = f"seed {recorded['seed']}"
+                agent.training_budget = training_budget(recorded)
         except (json.JSONDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"{path} is not a linear policy ({type(exc).__name__}: {exc})") from exc
         seeds = path.parent / "seeds"

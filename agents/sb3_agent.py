@@ -213,6 +213,8 @@ class SB3Agent:
         #: Training seed of this model and the recipe's other seeds (a multi-seed zoo entry; see :mod:`eval.seeds`).
         self.seed_label: str | None = None
         self.seed_variants: dict[str, SB3Agent] = {}
+        #: Env steps and CPU minutes of its training (:func:`agents.budget.training_budget` of ``run.json``).
+        self.training_budget: dict[str, float] | None = None
         self.recurrent = type(model).__name__ == "RecurrentPPO"
         if self.recurrent and history:
             raise ValueError("a recurrent policy with an observation history is not supported; use one or the other")
@@ -264,6 +266,9 @@ class SB3Agent:
             agent = cls(model, run["env_id"], normalizer, name or directory.name, history=history)
         if "seed" in run:
             agent.seed_label = f"seed {run['seed']}"
+        from agents.budget import training_budget
+
+        agent.training_budget = training_budget(run)
         seeds = directory / "seeds"  # a multi-seed entry (train.ship): the recipe's other seeds
         for sub in sorted(seeds.iterdir() if seeds.is_dir() else []):
             variant = cls.load(sub, name=f"{agent.name} ({sub.name})")

@@ -64,6 +64,8 @@ class AgentResult:
     #: This agent's training-seed label and the runs of its other seeds (:mod:`eval.seeds`), if it has any.
     seed_label: str | None = None
     seed_runs: dict[str, dict[str, ScenarioRun | str]] = field(default_factory=dict)
+    #: A learned agent's training budget (:func:`agents.budget.training_budget`), else ``None``.
+    training: dict[str, float] | None = None
 
 
 @dataclass
@@ -219,6 +221,8 @@ def build_document(agents: list[AgentResult], scenarios: list[Scenario], manifes
         }
         if a.adaptation is not None:
             row["adaptation"] = a.adaptation
+        if a.training is not None:
+            row["training"] = a.training
         if a.seed_runs:
             others = {label: score_agent(costs(runs), ref_costs) for label, runs in a.seed_runs.items()}
             spread = seed_spread(a.seed_label or "shipped", score, others)

@@ -109,7 +109,9 @@ def run_leaderboard(
     if episodes is not None:
         scen = [scenario_with_episodes(s, episodes) for s in scen]
     results = [
-        AgentResult(n, agent_env_id(a), seed_label=getattr(a, "seed_label", None))
+        AgentResult(
+            n, agent_env_id(a), seed_label=getattr(a, "seed_label", None), training=getattr(a, "training_budget", None)
+        )
         for n, a in zip(names, built, strict=True)
     ]
     # Other training seeds of a multi-seed entry run on the same episodes; they are scored, not ranked.

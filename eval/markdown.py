@@ -68,6 +68,18 @@ def _seed_cell(row: dict[str, Any]) -> str:
     return f"{spread['n_seeds']} seeds: {low:.3f}–{high:.3f}; IQM {spread['iqm']:.3f} [{lo:.2f}, {hi:.2f}]"
 
 
+def _budget_cell(budget: dict[str, float] | None) -> str:
+    """``"1.0e6 steps, 12.5 CPU-min"`` of a learned row's ``training`` (``"—"`` for an untrained agent).
+
+    >>> _budget_cell({"env_steps": 1e6, "cpu_minutes": 12.54, "steps_per_second": 1329.0})
+    '1.0e6 steps, 12.5 CPU-min'
+    """
+    if not budget:
+        return "—"
+    text = f"{budget['env_steps']:.1e} steps".replace("e+0", "e")
+    return text + (f", {budget['cpu_minutes']:.1f} CPU-min" if "cpu_minutes" in budget else "")
+
+
 def _seeds_section(rows: list[dict[str, Any]]) -> list[str]:
     multi = [r for r in rows if r.get("seeds")]
     if not multi:
@@ -249,13 +261,14 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
         "",
         "## Overall",
         "",
-        "| rank | agent | env | score [95 % CI] | over training seeds: range; IQM [95 % CI] | scenarios scored |",
-        "|---:|---|---|---|---|---:|",
+        "| rank | agent | env | score [95 % CI] | over training seeds: range; IQM [95 % CI] | training budget "
+        "| scenarios scored |",
+        "|---:|---|---|---|---|---|---:|",
     ]
     for i, r in enumerate(rows, 1):
         out.append(
             f"| {i} | {_agent(r)} | {r['env_id']} | {_score_cell(r)} | {_seed_cell(r)} | "
-            f"{r['scenarios_scored']}/{len(scen)} |"
+            f"{_budget_cell(r.get('training'))} | {r['scenarios_scored']}/{len(scen)} |"
         )
     out += _seeds_section(rows)
     out += ["", "## Scores per scenario", "", "| agent | " + " | ".join(scen) + " |", "|---|" + "---|" * len(scen)]

@@ -7,7 +7,8 @@
 "version", "score", "score_ci", "episodes", "fall_rate", "J": {mean, std, worst, cvar, ci_low,
 ci_high, n} and the same aggregate for every other metric of :data:`eval.metrics.METRIC_NAMES`,
 "conditions": {condition: {"score" (the condition's cost ratio), ...}}, "episodes_detail": [per-episode rows with their seed]}``.
-A row may add ``"adaptation"`` (MRAC's adaptation gain) and ``"seeds"`` (a multi-seed recipe's spread, :mod:`eval.seeds`).
+A row may add ``"adaptation"`` (MRAC's adaptation gain), ``"seeds"`` (a multi-seed recipe's spread, :mod:`eval.seeds`)
+and ``"training"`` (a learned agent's env steps and CPU minutes, :func:`agents.budget.training_budget`).
 Numbers that do not exist (a metric undefined for a scenario, an unstable loop's norm) are ``null``.
 """
 
@@ -149,6 +150,12 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
                         "description": "a multi-seed recipe's other seeds, scored on the same episodes (eval.seeds)",
                         "required": ["shipped", "n_seeds", "scenarios", "seeds", "iqm", "iqm_ci", "range"],
                         "properties": {"n_seeds": {"type": "integer", "minimum": 2}, "iqm_ci": _CI, "range": _CI},
+                    },
+                    "training": {
+                        "type": "object",
+                        "description": "a learned agent's training budget (agents.budget.training_budget)",
+                        "required": ["env_steps"],
+                        "properties": {"env_steps": {"type": "number", "exclusiveMinimum": 0}},
                     },
                     "frequency": {
                         "type": "object",

@@ -191,7 +191,7 @@ def train(
     write_text_atomic(out / "env_spec.json", spec.to_json() + "\n")
 
     remaining = cfg.n_timesteps - done_steps
-    started = time.perf_counter()
+    started, cpu_started = time.perf_counter(), time.process_time()
     interrupted = False
     if remaining > 0:
         cb = CallbackList([_Checkpoints.make(cfg.checkpoint_freq, out), *(callbacks or [])])
@@ -212,7 +212,7 @@ def train(
         finally:
             if main_thread:
                 signal.signal(signal.SIGTERM, previous_handler)
-    wall = time.perf_counter() - started
+    wall, cpu = time.perf_counter() - started, time.process_time() - cpu_started
     if interrupted:
         path = save_checkpoint(model, out)
         print(f"\ninterrupted at {model.num_timesteps} steps; saved {path}; continue with --resume", file=sys.stderr)
@@ -229,6 +229,8 @@ def train(
         "timesteps": int(model.num_timesteps),
         "wall_seconds": round(previous.get("wall_seconds", 0.0) + wall, 2),
         "steps_per_second": round(remaining / wall, 1) if remaining > 0 and wall > 0 else None,
+        # CPU time of this process (one torch thread), summed over resumed segments: the training budget.
+        "cpu_seconds": round(previous.get("cpu_seconds", 0.0) + cpu, 2),
         "commit": git_commit(),
         "command": command,
         "packages": package_versions(),
