@@ -71,3 +71,28 @@ Segway-v1:
   max_grad_norm: 0.5
   eval_freq: 0
   checkpoint_freq: 100000
+
+# PPO on the training task SegwayTrain-v0 (segway_env/train_task.py, issue 22): an alive bonus equal
+# to the evaluator's fall charge, so an episode's return is 10 (100 - J), fall or not; every board
+# disturbance family per episode (the env's default). log_std_init -2 (σ 0.135): with σ 0.37
+# exploration alone costs an LQR 8.6 J and drops 6 riders of 40. Rewards are not normalised: they
+# are at most 1 per period already, and VecNormalize's return statistic, inflated by the constant
+# bonus over the episode, would shrink the tracking term.
+SegwayTrain-v0:
+  n_timesteps: !!float 6e5
+  n_envs: 8
+  policy: MlpPolicy
+  normalize: true
+  normalize_kwargs: {norm_reward: false}
+  policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.0}
+  n_steps: 512
+  batch_size: 256
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  eval_freq: 0
+  checkpoint_freq: 50000

@@ -91,3 +91,26 @@ SegwayMeasured-v1:
   ent_coef: auto
   eval_freq: 0
   checkpoint_freq: 5000
+
+# SAC on the training task SegwayTrain-v0 (segway_env/train_task.py, issue 22): reward at most 1 per
+# period (alive bonus = the evaluator's fall charge, minus the cost), every board disturbance family.
+# 4 envs and one gradient step per 4 env steps (replay ratio 0.25): one step per env step ran at
+# 56 env steps/s on the shared machine, too slow for three seeds of 1e5 steps in the budget.
+SegwayTrain-v0:
+  n_timesteps: !!float 1.2e5
+  n_envs: 4
+  policy: MlpPolicy
+  normalize: true
+  normalize_kwargs: {norm_reward: false}
+  policy_kwargs: {net_arch: [64, 64]}
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 4000
+  gamma: 0.99
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  eval_freq: 0
+  checkpoint_freq: 10000
