@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["monitor_returns", "plot_training_curve"]
+__all__ = ["monitor_returns", "plot_training_curve", "training_fall_rate"]
 
 
 def monitor_returns(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -17,8 +17,30 @@ def monitor_returns(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
     Within a segment episodes are ordered by wall time and their steps counted from the segment's
     start step (a resumed run starts a new segment); episodes cut short by a resume are not logged.
     """
+    steps, returns, _ = _monitor_episodes(run_dir)
+    return steps, returns
+
+
+def training_fall_rate(run_dir: Path, max_episode_steps: int = 1000, tail: float = 0.1) -> dict[str, float]:
+    """Share of the training episodes ending in the last ``tail`` of the run's env steps that ended early.
+
+    An episode shorter than ``max_episode_steps`` was terminated (a fall or a track exit), not
+    truncated. Returns ``{"episodes", "fall_rate", "from_step"}`` (``fall_rate`` NaN without episodes).
+    """
+    if not 0.0 < tail <= 1.0:
+        raise ValueError(f"tail must lie in (0, 1], got {tail!r}")
+    steps, _, lengths = _monitor_episodes(run_dir)
+    start = float(steps.max()) * (1.0 - tail) if len(steps) else 0.0
+    last = lengths[steps > start]
+    rate = float(np.mean(last < max_episode_steps)) if len(last) else float("nan")
+    return {"episodes": len(last), "fall_rate": rate, "from_step": start}
+
+
+def _monitor_episodes(run_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(env steps at episode end, return, length) of every logged episode (:func:`monitor_returns`)."""
     all_steps: list[np.ndarray] = []
     all_returns: list[np.ndarray] = []
+    all_lengths: list[np.ndarray] = []
     for segment in (
         sorted(p for p in (run_dir / "monitor").iterdir() if p.is_dir()) if (run_dir / "monitor").is_dir() else []
     ):
@@ -31,9 +53,10 @@ def monitor_returns(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
         if rows:
             all_steps.append(int(segment.name) + np.cumsum([r[2] for r in rows]).astype(float))
             all_returns.append(np.array([r[1] for r in rows]))
+            all_lengths.append(np.array([r[2] for r in rows]))
     if not all_steps:
-        return np.zeros(0), np.zeros(0)
-    return np.concatenate(all_steps), np.concatenate(all_returns)
+        return np.zeros(0), np.zeros(0), np.zeros(0, dtype=int)
+    return np.concatenate(all_steps), np.concatenate(all_returns), np.concatenate(all_lengths)
 
 
 def plot_training_curve(run_dir: Path) -> Path:
@@ -55,9 +78,10 @@ def plot_training_curve(run_dir: Path) -> Path:
         k = min(50, len(returns))
         smooth = np.convolve(returns, np.ones(k) / k, mode="valid")
         ax.plot(steps[k - 1 :], smooth, color="tab:blue", label=f"{k}-episode mean")
-        ax.set_ylim(max(returns.min(), -250), min(0.0, returns.max()) + 5)
+        if returns.max() <= 0.0:  # a cost-only reward (-v0, -v1): clip the falls' outliers
+            ax.set_ylim(max(returns.min(), -250), returns.max() + 5)
     ax.set_xlabel("environment steps")
-    ax.set_ylabel("return (reward = −dt·cost, −100 per fall)")
+    ax.set_ylabel("episode return")
     ax.set_title(f"training returns: {run_dir.name}")
     ax.legend(loc="lower right")
     ax.grid(alpha=0.3)

@@ -9,7 +9,8 @@ For every seed's run directory (``segway-sweep`` trials or ``segway-train`` runs
    ``agents/zoo/<name>/`` (model, statistics, ``run.json``, ``config.yaml``), the other seeds' chosen
    checkpoints to ``agents/zoo/<name>/seeds/seed<k>/`` (the board scores them beside it);
 3. every seed's agent is scored on the board (:func:`eval.leaderboard.run_leaderboard`, without the
-   frequency analysis) for the spread over seeds, written to ``seeds.json`` beside the
+   frequency analysis) for the spread over seeds, written to ``seeds.json`` (with each seed's
+   training budget and its training-episode fall rate over the last 10 % of its steps) beside the
    shipped agent's ``evaluation.json`` and ``selection.json``;
 4. ``training_curve.png`` plots every seed's validation return against env steps and against
    wall-clock minutes of its (one-thread) training process.
@@ -102,6 +103,7 @@ def ship(
     from agents.sb3_agent import SB3Agent
     from eval.leaderboard import run_leaderboard
     from segway_env.formulation import BASE_IDS
+    from train.curve import training_fall_rate
     from train.select import checkpoint_agent
     from train.validation import select_v1_checkpoint
     from train.zoo import copy_checkpoint, write_evaluation
@@ -184,6 +186,8 @@ def ship(
             "run_dir": entry["run_dir"],
             "timesteps_trained": entry["run"]["timesteps"],
             "wall_seconds": entry["run"]["wall_seconds"],
+            "cpu_seconds": entry["run"].get("cpu_seconds"),
+            "training_fall_rate_last_10pct": training_fall_rate(Path(entry["run_dir"])),
             "selected_timesteps": int(entry["validation"]["timesteps"]),
             "validation": {k: v for k, v in entry["validation"].items() if k != "path"},
             "board": rows[f"{name} ({label})"],
