@@ -112,7 +112,7 @@ def families_from_args(args: argparse.Namespace) -> list[Family]:
     if args.zoo:
         from train.zoo import ZOO
 
-        for entry in (e for e in ZOO if e.trainer == "segway-train"):  # train.ars entries are not SB3 runs
+        for entry in (e for e in ZOO if e.trainer != "train.ars"):  # train.ars entries are not SB3 runs
             families.append(Family(entry.algo, entry.env_id, {**entry.overrides, **common}, label=entry.name))
     if not families:
         raise ValueError("no families: give --algos (e.g. --algos ppo) or --zoo")

@@ -34,10 +34,16 @@ class ZooEntry:
     env_id: str
     seed: int = 0
     overrides: dict[str, Any] = field(default_factory=dict)
-    #: ``segway-train`` (one seed, then :func:`export`) or ``train.ars`` (three seeds, median shipped).
+    #: ``segway-train`` (one seed, then :func:`export`), ``train.ship`` (a ``segway-train`` run per seed of
+    #: ``seeds``, then :func:`train.ship.ship`: chosen on validation, median seed shipped) or ``train.ars``.
     trainer: str = "segway-train"
     #: ``python -m train.ars`` options of a ``train.ars`` entry (agents/zoo/RECIPE.md).
     ars_args: tuple[str, ...] = ()
+    #: Training seeds of a ``train.ship`` entry, its validation-suite episodes per checkpoint and the
+    #: first checkpoint it scores (env steps): the last five or six checkpoints of each seed.
+    seeds: tuple[int, ...] = ()
+    validation_episodes: int = 20
+    first: int = 0
 
 
 _ARS_RECIPE = (
@@ -46,9 +52,8 @@ _ARS_RECIPE = (
 )  # fmt: skip
 
 ZOO = (
-    ZooEntry("ppo", "ppo", "Segway-v0"),
-    ZooEntry("sac", "sac", "Segway-v0"),
-    ZooEntry("sac-history", "sac", "SegwayMeasured-v0"),
+    ZooEntry("ppo", "ppo", "SegwayTrain-v0", trainer="train.ship", seeds=(100, 101, 102), first=400_000),
+    ZooEntry("sac", "sac", "SegwayTrain-v0", trainer="train.ship", seeds=(0, 1, 2), first=80_000),
     ZooEntry("ars-linear", "ars-linear", "Segway-v1", trainer="train.ars", ars_args=_ARS_RECIPE),
     ZooEntry(
         "ars-filter",
@@ -124,6 +129,29 @@ def write_evaluation(target: Path, row: dict[str, Any], steps: int, board: Any) 
     )
 
 
+def _train_and_ship(entry: ZooEntry, run_dir: Path, train: bool) -> None:
+    """Train (or resume) every seed of a ``train.ship`` entry into ``run_dir/seed<k>/``, then ship the median seed."""
+    from train.cli import train as train_run
+    from train.config import load_config
+    from train.ship import ship
+
+    runs = [run_dir / f"seed{seed}" for seed in entry.seeds]
+    if train:
+        cfg = load_config(entry.algo, entry.env_id).with_overrides(**entry.overrides)
+        for seed, out in zip(entry.seeds, runs, strict=True):
+            if (out / "run.json").exists():
+                continue
+            resume = (out / "checkpoints").is_dir()
+            print(f"training {entry.name} seed {seed}: {entry.algo} on {entry.env_id}, {cfg.n_timesteps} steps")
+            train_run(
+                cfg, out, seed, resume=resume, progress_bar=False, command=f"python -m train.zoo --only {entry.name}"
+            )
+    document = ship(
+        entry.name, runs, ZOO_DIR, episodes=entry.validation_episodes, board_episodes=None, first=entry.first
+    )
+    print(f"exported {ZOO_DIR / entry.name}: shipped {document['shipped']}")
+
+
 def main(argv: list[str] | None = None) -> int:
     from train.callbacks import evaluator_callbacks
     from train.cli import train
@@ -143,6 +171,9 @@ def main(argv: list[str] | None = None) -> int:
 
             ship = ["--ship-only"] if args.export_only else []
             ars_main(["--seeds", "0", "1", "2", *entry.ars_args, "--out", str(run_dir), "--name", entry.name, *ship])
+            continue
+        if entry.trainer == "train.ship":
+            _train_and_ship(entry, run_dir, train=not args.export_only)
             continue
         if not args.export_only:
             cfg = load_config(entry.algo, entry.env_id).with_overrides(**entry.overrides)

@@ -171,7 +171,8 @@ def test_zoo_families_follow_the_zoo_recipe() -> None:
     families = families_from_args(
         build_parser().parse_args(["--zoo", "--seeds", "0", "--timesteps", "500", "--out", "x"])
     )
-    sb3_entries = [e for e in ZOO if e.trainer == "segway-train"]  # train.ars entries are no SB3 runs
+    sb3_entries = [e for e in ZOO if e.trainer != "train.ars"]  # train.ars entries are no SB3 runs
+    assert sb3_entries
     assert [f.name for f in families] == [e.name for e in sb3_entries]
     for family, entry in zip(families, sb3_entries, strict=True):
         assert (family.algo, family.env_id) == (entry.algo, entry.env_id)
