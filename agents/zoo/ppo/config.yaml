@@ -1,22 +1,22 @@
 algo: ppo
-env_id: Segway-v0
-n_timesteps: 3000000
+env_id: SegwayTrain-v0
+n_timesteps: 600000
 n_envs: 8
 policy: MlpPolicy
 normalize: true
 normalize_kwargs:
-  gamma: 0.999
+  norm_reward: false
 env_kwargs: {}
 policy_kwargs:
   net_arch:
   - 64
   - 64
   activation_fn: tanh
-  log_std_init: -1.0
+  log_std_init: -2.0
 hyperparams:
   n_steps: 512
   batch_size: 256
-  gamma: 0.999
+  gamma: 0.99
   gae_lambda: 0.95
   n_epochs: 10
   learning_rate: 0.0003
@@ -24,5 +24,5 @@ hyperparams:
   clip_range: 0.2
   max_grad_norm: 0.5
 history: 0
-eval_freq: 250000
-checkpoint_freq: 125000
+eval_freq: 0
+checkpoint_freq: 50000
