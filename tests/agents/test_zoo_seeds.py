@@ -38,3 +38,18 @@ def test_the_pure_learned_agent_tracks_the_1m_step_within_1_1_lqr(name: str) -> 
     for r in learned:
         assert r["falls"] == 0, r
         assert r["ratio_to_first"] <= 1.1, r
+
+
+@pytest.mark.parametrize("name", ["ppo", "sac"])
+def test_the_sb3_entries_ship_their_median_seed_on_the_training_task_with_their_budget(name: str) -> None:
+    agent = load_zoo_agent(name)
+    seeds = json.loads((ZOO_DIR / name / "seeds.json").read_text())
+    assert len(seeds["seeds"]) == 3 and len(agent.seed_variants) == 2  # type: ignore[union-attr]
+    ranked = sorted(seeds["seeds"], key=lambda k: (seeds["seeds"][k]["validation"]["mean_return"], k))
+    assert seeds["shipped"] == agent.seed_label == ranked[1]
+    for label in seeds["seeds"]:
+        entry = ZOO_DIR / name if label == agent.seed_label else ZOO_DIR / name / "seeds" / label.replace(" ", "")
+        run = json.loads((entry / "run.json").read_text())
+        assert run["env_id"] == "SegwayTrain-v0" and run["algo"] == name
+        assert run["cpu_seconds"] > 0 and run["timesteps"] > 0
+    assert agent.training_budget is not None and agent.training_budget["env_steps"] > 0
