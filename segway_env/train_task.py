@@ -25,13 +25,26 @@ no reward depends on the time left, which the policy does not observe (``Segway-
 that also costs ``0`` one episode later). Rewards are bounded per period by
 ``reward_scale · Δt · b`` above; the default :data:`TRAIN_REWARD_SCALE` makes that ``1``.
 
+``reward="exp"`` pays instead the bounded
+
+.. math::
+
+    r_k = \\exp(-c_k) \\in (0, 1]
+
+per period (``c_k`` the evaluator's cost rate per s, as above; no ``alive_bonus`` or
+``reward_scale``): Markov, positive while the rider is up, so a fall ends the episode's positive
+rewards and nothing else. Its return is not an affine function of ``J`` (it saturates for large
+``c``), but it needs no return normalisation and leaves the tracking term unshrunk; which form a
+recipe trains on is in ``train/hyperparams`` and ``agents/zoo/RECIPE.md``.
+
 The class is a :class:`gymnasium.Env` of its own (``gym.make("SegwayTrain-v0").unwrapped`` has
 the registered observation and reward), built around a ``Segway-v1`` env that it steps.
 
 Version History
 ---------------
-- v0: alive bonus equal to the evaluator's fall charge, error coordinates, training references,
-  board disturbance families per episode by default (issue 22).
+- v0: alive bonus equal to the evaluator's fall charge (or ``reward="exp"``, ``exp(−c)`` per
+  period), error coordinates, training references, board disturbance families per episode by
+  default (issue 22).
 """
 
 from __future__ import annotations
@@ -47,13 +60,15 @@ from segway_env.env import SegwayEnv
 from segway_env.formulation import TrainingReferences, make_segway_v1
 from segway_env.randomisation import FamilyEnv
 
-__all__ = ["ALIVE_BONUS", "TRAIN_REWARD_SCALE", "SegwayTrainEnv"]
+__all__ = ["ALIVE_BONUS", "REWARDS", "TRAIN_REWARD_SCALE", "SegwayTrainEnv"]
 
 ObsArray = NDArray[np.float32]
 #: Alive bonus per s of upright time: the evaluator's ``FALL_COST_RATE`` (``eval.metrics``).
 ALIVE_BONUS = 10.0
 #: ``reward_scale · Δt · ALIVE_BONUS = 1`` at ``Δt = 0.01`` s: at most 1 per control period.
 TRAIN_REWARD_SCALE = 10.0
+#: The reward forms: ``"alive"`` (``reward_scale · Δt · (b − c)``) and ``"exp"`` (``exp(−c)``).
+REWARDS = ("alive", "exp")
 
 
 def _positive(name: str, value: Any, example: str) -> float:
@@ -63,12 +78,14 @@ def _positive(name: str, value: Any, example: str) -> float:
 
 
 class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
-    """The alive-bonus training task (module docstring) over a ``Segway-v1`` env.
+    """The training task (module docstring) over a ``Segway-v1`` env.
 
     Parameters
     ----------
     observe : "state" or "measured"
         ``Segway-v1`` or ``SegwayMeasured-v1`` observations.
+    reward : "alive" or "exp"
+        ``reward_scale · Δt · (b − c)`` (default) or ``exp(−c)`` per period (module docstring).
     alive_bonus : float
         ``b``, reward per s of upright time before scaling (default :data:`ALIVE_BONUS`).
     reward_scale : float
@@ -88,12 +105,18 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         observe: Literal["state", "measured"] = "state",
         render_mode: str | None = None,
         *,
+        reward: Literal["alive", "exp"] = "alive",
         alive_bonus: float = ALIVE_BONUS,
         reward_scale: float = TRAIN_REWARD_SCALE,
         randomise: bool = True,
         training_references: TrainingReferences | None = None,
         **v0_kwargs: Any,
     ) -> None:
+        if reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}; e.g. reward='exp'")
+        if reward == "exp" and (alive_bonus != ALIVE_BONUS or reward_scale != TRAIN_REWARD_SCALE):
+            raise ValueError("reward='exp' takes no alive_bonus or reward_scale (it is exp(-c) per period); drop them")
+        self.reward = reward
         self.alive_bonus = _positive("alive_bonus", alive_bonus, "10.0, the evaluator's FALL_COST_RATE")
         self.reward_scale = _positive("reward_scale", reward_scale, "10.0")
         refs: dict[str, Any] = {}
@@ -126,7 +149,10 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsArray, float, bool, bool, dict[str, Any]]:
         obs, minus_cost_dt, terminated, truncated, info = self._inner.step(action)
-        reward = self.reward_scale * (self.alive_bonus * self.dt + float(minus_cost_dt))
+        if self.reward == "exp":
+            reward = math.exp(float(minus_cost_dt) / self.dt)  # exp(−c_k), c_k the cost rate per s
+        else:
+            reward = self.reward_scale * (self.alive_bonus * self.dt + float(minus_cost_dt))
         return obs, reward, terminated, truncated, info
 
     def render(self) -> Any:

@@ -36,10 +36,11 @@ def _episode(env: Any, seed: int, policy: Any, options: dict[str, Any] | None = 
     return total, cost + (1000 - steps) * 0.01 * FALL_COST_RATE, steps
 
 
+@pytest.mark.parametrize("reward", ["alive", "exp"])
 @pytest.mark.parametrize("randomise", [False, True])
-def test_gymnasium_and_sb3_checkers_pass(randomise: bool) -> None:
+def test_gymnasium_and_sb3_checkers_pass(randomise: bool, reward: str) -> None:
     sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
-    env = gym.make("SegwayTrain-v0", randomise=randomise)
+    env = gym.make("SegwayTrain-v0", randomise=randomise, reward=reward)
     check_env(env.unwrapped, skip_render_check=True)
     sb3_checker.check_env(env.unwrapped)
     assert env.unwrapped.observation_space == gym.make("Segway-v1").observation_space
@@ -111,3 +112,44 @@ def test_bad_parameters_are_named() -> None:
         from segway_env.formulation import TrainingReferences
 
         gym.make("SegwayTrain-v0", reference=StepReference(1.0), training_references=TrainingReferences())
+
+
+def test_the_exp_reward_is_exp_minus_the_cost_rate_in_0_1() -> None:
+    """reward="exp": r_k = exp(−c_k) per period, c_k the evaluator's cost rate; a fall simply ends the rewards."""
+    env = gym.make("SegwayTrain-v0", reward="exp", randomise=False, reference=StepReference(1.0))
+    env.reset(seed=0, options={"initial_state": [0, 0, 0.3, 1.0]})
+    done, steps = False, 0
+    while not done:
+        _, r, terminated, truncated, info = env.step(np.zeros(1, np.float32))
+        reward = float(r)
+        assert 0.0 < reward <= 1.0
+        assert reward == pytest.approx(np.exp(-sum(info["cost"].values())), rel=1e-9)
+        steps += 1
+        done = terminated or truncated
+    assert terminated and steps < 1000
+
+
+@pytest.mark.parametrize("sigma", [0.135, 0.37])
+def test_letting_it_fall_never_beats_the_lqr_on_the_exp_reward(sigma: float) -> None:
+    """The exp(−c) form under the same exploration noise, training references and disturbance families."""
+    from baselines import LQRAgent
+
+    lqr = LQRAgent()
+    rng = np.random.default_rng(1_000_100)
+    env = gym.make("SegwayTrain-v0", reward="exp")
+
+    def noisy(o: NDArray[Any]) -> NDArray[np.float32]:
+        a = lqr.predict(_v0_observation(o))[0] + sigma * rng.standard_normal(1)
+        return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+    for seed in range(1_000_100, 1_000_112):
+        fallen, _, _ = _episode(env, seed, lambda o: np.zeros(1, np.float32))
+        tracked, _, _ = _episode(env, seed, noisy)
+        assert tracked > fallen, (seed, tracked, fallen)
+
+
+def test_the_exp_reward_is_validated() -> None:
+    with pytest.raises(ValueError, match="reward must be one of"):
+        gym.make("SegwayTrain-v0", reward="quadratic")
+    with pytest.raises(ValueError, match="reward='exp' takes no alive_bonus"):
+        gym.make("SegwayTrain-v0", reward="exp", reward_scale=1.0)
