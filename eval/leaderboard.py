@@ -124,7 +124,13 @@ def run_leaderboard(
         scen = [scenario_with_episodes(s, episodes) for s in scen]
     fresh, fresh_doc = _fresh_scenarios(scen, fresh_seeds, fresh_entropy)
     results = [
-        AgentResult(n, agent_env_id(a), agent_kind(s, a), seed_label=getattr(a, "seed_label", None))
+        AgentResult(
+            n,
+            agent_env_id(a),
+            agent_kind(s, a),
+            seed_label=getattr(a, "seed_label", None),
+            training=getattr(a, "training_budget", None),
+        )
         for n, s, a in zip(names, specs, built, strict=True)
     ]
     # Other training seeds of a multi-seed entry run on the same episodes; they are scored, not ranked.

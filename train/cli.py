@@ -188,9 +188,16 @@ def train(
         return path
 
 
-def _interrupted(model: Any, out: Path, stop: Any, record: dict[str, Any], segment: tuple[int, float]) -> None:
+def _end_segment(out: Path, model: Any, segment: tuple[int, float, float]) -> None:
+    """Record the segment that started at ``segment = (steps, wall clock, process CPU clock)``."""
+    add_segment(
+        out, segment[0], model.num_timesteps, time.perf_counter() - segment[1], time.process_time() - segment[2]
+    )
+
+
+def _interrupted(model: Any, out: Path, stop: Any, record: dict[str, Any], segment: tuple[int, float, float]) -> None:
     path = save_checkpoint(model, out, record)
-    add_segment(out, segment[0], model.num_timesteps, time.perf_counter() - segment[1])
+    _end_segment(out, model, segment)
     cause = stop.name if stop.requested else "KeyboardInterrupt"
     print(f"\n{cause}: stopped at {model.num_timesteps} steps; saved {path}; {stop.hint}", file=sys.stderr)
     raise KeyboardInterrupt
@@ -272,7 +279,7 @@ def _train(
         )
     spec = venv.get_attr("spec", [0])[0]
     write_text_atomic(out / "env_spec.json", spec.to_json() + "\n")
-    segment = (done_steps, time.perf_counter())
+    segment = (done_steps, time.perf_counter(), time.process_time())
     if stop.requested:  # during start-up: the model as built (or as resumed) is the checkpoint
         _interrupted(model, out, stop, record, segment)
 
@@ -296,8 +303,8 @@ def _train(
         _interrupted(model, out, stop, record, segment)
     save_checkpoint(model, out, record)
     _save(model, venv, out / "model.zip", out / "vecnormalize.pkl", record)
-    add_segment(out, done_steps, model.num_timesteps, time.perf_counter() - segment[1])
-    wall, trained = totals(out)  # every segment: the first start and each --resume
+    _end_segment(out, model, segment)
+    wall, cpu, trained = totals(out)  # every segment: the first start and each --resume
     run = {
         "algo": cfg.algo,
         "env_id": cfg.env_id,
@@ -308,6 +315,8 @@ def _train(
         "wall_seconds": round(wall, 2),
         "steps_per_second": round(trained / wall, 1) if trained > 0 and wall > 0 else None,
         "segments": len(json.loads((out / SEGMENTS_FILE).read_text())),
+        # CPU time of the training process (one torch thread), summed over every segment: the training budget.
+        "cpu_seconds": round(cpu, 2),
         "commit": git_commit(),
         "command": command,
         "packages": package_versions(),
