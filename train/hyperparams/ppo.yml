@@ -77,7 +77,10 @@ Segway-v1:
 # disturbance family per episode (the env's default). log_std_init -2 (σ 0.135): with σ 0.37
 # exploration alone costs an LQR 8.6 J and drops 6 riders of 40. Rewards are not normalised: they
 # are at most 1 per period already, and VecNormalize's return statistic, inflated by the constant
-# bonus over the episode, would shrink the tracking term.
+# bonus over the episode, would shrink the tracking term. The reward is the env's default, the alive
+# bonus: the bounded form (env_kwargs {reward: exp}, exp(-c) per period, gamma 0.999) balanced later
+# with every family on, and its median seed scored below this recipe's at 1e6, 1.5e6 and 2e6 steps
+# (agents/zoo/RECIPE.md).
 SegwayTrain-v0:
   n_timesteps: !!float 6e5
   n_envs: 8
