@@ -363,6 +363,64 @@ def _sim_to_sim_section(rows: list[dict[str, Any]], scen: list[str]) -> list[str
     return out
 
 
+def _frequency_section(rows: list[dict[str, Any]]) -> list[str]:
+    """The frequency-analysis section; one line saying so when the run skipped it (``--no-frequency``)."""
+    if not any(r["frequency"].get("source") or r["frequency"].get("masses") for r in rows):
+        return ["", "## Frequency analysis", "", "Not run for this board (`--no-frequency`).", ""]
+    out = [
+        "",
+        "## Frequency analysis (sampled-data: ZOH at the control period; margins at the plant input)",
+        "",
+        "Every controller is analysed as the discrete system it runs as, at dt with the plant discretised by "
+        "zero-order hold; learned policies are linearised at their own equilibrium (bias = force at observation 0, "
+        "x* = cart offset where the policy commands zero force). ‖T‖∞ of r → x and r → θ; |T| bandwidth of r → x "
+        "(−3 dB); tracking bandwidth: first frequency where |1 − T_x| reaches 1/√2, tracking limit: where it "
+        "reaches 1 (above it ignoring r beats following it); stable gain interval (gm_lower, gm_upper), phase "
+        "margin, disk margin α (skew 0) with its gain (dB) and phase (deg). The plant is open-loop unstable: the "
+        "loop is stable when the Nyquist count N of L = −K P equals −(open-loop unstable poles), so gain margins "
+        "come as an interval and a gain *reduction* below gm_lower destabilises it. An unstable closed loop is shown "
+        "as such, not as a number.",
+        "",
+    ]
+    for r in rows:
+        f = r["frequency"]
+        if f.get("bias_force_N") is not None:
+            x_star = f.get("equilibrium_offset_m")
+            out.append(
+                f"- {r['agent']}: bias {_fmt(f['bias_force_N'])} N at observation 0; "
+                + (f"equilibrium at x* = {_fmt(x_star)} m" if x_star is not None else "no equilibrium found")
+            )
+    out += [
+        "",
+        "| agent | source | mass kg | stable | ‖T_x‖∞ | ‖T_θ‖∞ | \\|T\\| bw rad/s | tracking bw / limit rad/s "
+        "| gain interval | PM deg | disk α / dB / deg | N / P |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        f = r["frequency"]
+        if not f.get("masses"):
+            out.append(f"| {r['agent']} | {f.get('source') or 'n/a'} | | | | | | | | | | |")
+            continue
+        for p in f["masses"]:
+            mark = "" if p["in_training_range"] else " ✱"
+            if not p["stable"]:
+                out.append(
+                    f"| {r['agent']} | {f['source']} | {p['rider_mass']:g}{mark} | **unstable** | | | | | | | | |"
+                )
+                continue
+            gi = f"({_fmt(p['gm_lower'])}, {_fmt(p['gm_upper']) if p['gm_upper'] is not None else '∞'})"
+            out.append(
+                f"| {r['agent']} | {f['source']} | {p['rider_mass']:g}{mark} | yes | {_fmt(p['hinf_x'])} | "
+                f"{_fmt(p['hinf_theta'])} | {_fmt(p['bandwidth'])} | {_fmt(p.get('tracking_bandwidth'))} / "
+                f"{_fmt(p.get('tracking_limit'))} | {gi} | {_fmt(p['phase_margin'])} | "
+                f"{_fmt(p['disk_margin'])} / {_fmt(p['disk_gain_margin_db'])} / {_fmt(p['disk_phase_margin'])} | "
+                f"{p['nyquist_encirclements']} / {p['open_loop_unstable_poles']}"
+                + ("" if p["nyquist_consistent"] else " (numerical count disagrees with the eigenvalues)")
+                + " |"
+            )
+    return out
+
+
 def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym leaderboard") -> str:
     """``LEADERBOARD.md``: generated tables, plots, manifest and limits."""
     doc = board.document
@@ -484,57 +542,7 @@ def board_markdown(board: Board, plots: Sequence[str], title: str = "segway-gym 
                 out.append(f"| {r['agent']} | " + " | ".join(cells) + " |")
     out += _sim_to_sim_section(rows, scen)
     out += adaptation_markdown(rows)
-    out += [
-        "",
-        "## Frequency analysis (sampled-data: ZOH at the control period; margins at the plant input)",
-        "",
-        "Every controller is analysed as the discrete system it runs as, at dt with the plant discretised by "
-        "zero-order hold; learned policies are linearised at their own equilibrium (bias = force at observation 0, "
-        "x* = cart offset where the policy commands zero force). ‖T‖∞ of r → x and r → θ; |T| bandwidth of r → x "
-        "(−3 dB); tracking bandwidth: first frequency where |1 − T_x| reaches 1/√2, tracking limit: where it "
-        "reaches 1 (above it ignoring r beats following it); stable gain interval (gm_lower, gm_upper), phase "
-        "margin, disk margin α (skew 0) with its gain (dB) and phase (deg). The plant is open-loop unstable: the "
-        "loop is stable when the Nyquist count N of L = −K P equals −(open-loop unstable poles), so gain margins "
-        "come as an interval and a gain *reduction* below gm_lower destabilises it. An unstable closed loop is shown "
-        "as such, not as a number.",
-        "",
-    ]
-    for r in rows:
-        f = r["frequency"]
-        if f.get("bias_force_N") is not None:
-            x_star = f.get("equilibrium_offset_m")
-            out.append(
-                f"- {r['agent']}: bias {_fmt(f['bias_force_N'])} N at observation 0; "
-                + (f"equilibrium at x* = {_fmt(x_star)} m" if x_star is not None else "no equilibrium found")
-            )
-    out += [
-        "",
-        "| agent | source | mass kg | stable | ‖T_x‖∞ | ‖T_θ‖∞ | \\|T\\| bw rad/s | tracking bw / limit rad/s "
-        "| gain interval | PM deg | disk α / dB / deg | N / P |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for r in rows:
-        f = r["frequency"]
-        if not f.get("masses"):
-            out.append(f"| {r['agent']} | {f.get('source') or 'n/a'} | | | | | | | | | | |")
-            continue
-        for p in f["masses"]:
-            mark = "" if p["in_training_range"] else " ✱"
-            if not p["stable"]:
-                out.append(
-                    f"| {r['agent']} | {f['source']} | {p['rider_mass']:g}{mark} | **unstable** | | | | | | | | |"
-                )
-                continue
-            gi = f"({_fmt(p['gm_lower'])}, {_fmt(p['gm_upper']) if p['gm_upper'] is not None else '∞'})"
-            out.append(
-                f"| {r['agent']} | {f['source']} | {p['rider_mass']:g}{mark} | yes | {_fmt(p['hinf_x'])} | "
-                f"{_fmt(p['hinf_theta'])} | {_fmt(p['bandwidth'])} | {_fmt(p.get('tracking_bandwidth'))} / "
-                f"{_fmt(p.get('tracking_limit'))} | {gi} | {_fmt(p['phase_margin'])} | "
-                f"{_fmt(p['disk_margin'])} / {_fmt(p['disk_gain_margin_db'])} / {_fmt(p['disk_phase_margin'])} | "
-                f"{p['nyquist_encirclements']} / {p['open_loop_unstable_poles']}"
-                + ("" if p["nyquist_consistent"] else " (numerical count disagrees with the eigenvalues)")
-                + " |"
-            )
+    out += _frequency_section(rows)
     if plots:
         out += ["", "## Plots", ""]
         out += [f"![{Path(p).stem}]({p})" for p in plots]

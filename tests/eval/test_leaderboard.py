@@ -181,3 +181,10 @@ def test_an_agent_that_cannot_run_a_scenario_shows_na_not_a_number() -> None:
     assert any("fragile failed on push" in w for w in warnings)
     md = board_markdown(board, [])
     assert "n/a" in md
+
+
+def test_a_board_without_frequency_analysis_says_so_instead_of_na_rows() -> None:
+    board = run_leaderboard(["lqr"], ("step",), episodes=1, frequency=False, progress=False)
+    text = board_markdown(board, [])
+    assert "Not run for this board (`--no-frequency`)." in text
+    assert "| agent | source | mass kg |" not in text
