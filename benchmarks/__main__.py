@@ -69,8 +69,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         load = measure_under_load(num_envs=256, env_steps=2_000, rounds=1) if args.quick else measure_under_load()
     mpc: tuple[MPCSolveResult, ...] = ()
     if not args.no_mpc:
-        log("MPC solve time (tilt scenario, large tilts)")
-        mpc = (measure_mpc("tilt", episodes=1 if args.quick else None), measure_mpc(large_tilt_scenario()))
+        log("MPC solve time (tilt, tilt-edge, heavy-step, large tilts)")
+        # The board's scenarios where a constraint binds, and the benchmark's own large tilts.
+        quick = 1 if args.quick else None
+        mpc = (
+            *(measure_mpc(name, episodes=quick) for name in ("tilt", "tilt-edge", "heavy-step")),
+            measure_mpc(large_tilt_scenario()),
+        )
     if args.no_leaderboard:
         from benchmarks.suite import LeaderboardResult
 

@@ -272,7 +272,8 @@ def _mpc_lines(results: tuple[MPCSolveResult, ...]) -> list[str]:
         "One OSQP `solve` per row whose predicted LQR plan would break a constraint, timed with "
         "`time.perf_counter` (setup excluded); every other row-step is the LQR's matrix product. `large-tilt` "
         "holds r = 0 from ±0.38 and ±0.40 rad (100 kg), past the tilt from which the LQR falls backwards; it is "
-        "the benchmark's, not a board scenario. A fallback (the clipped LQR force) is a solve that failed.",
+        "the benchmark's, not a board scenario. A fallback (the clipped LQR force) is a solve that failed; the "
+        "falls column says whether the episodes with fallbacks were already lost.",
         "",
     ]
     return lines
