@@ -114,23 +114,12 @@ class ObserverLQRAgent(ClassicalAgent):
     are kept in :attr:`last_estimate` (the state, ``(n, 4)``) and :attr:`last_disturbance`
     (``d̂``, N) for plots.
 
-    Measured
-    --------
-    On the board (``eval.leaderboard``): ``rough-terrain`` (32 seeds) 1 of 32 riders fall (the
-    LQR: 1; on 96 seeds 2 against the LQR's 3); ``push`` (version 3, 256 seeds) 0.692 [0.63,
-    0.76] against the final MRAC of issue 12, and 0.688 [0.63, 0.75] on the 256 seeds after the
-    board's (version 2's 32 seeds gave 0.574 [0.43, 0.76], the lowest of 16 blocks of 32). The
-    price of the faster ``ẋ`` estimate is sensor noise in the force: on the 10 default scenarios
-    of the board in ``leaderboard/`` its ``J`` is 10–54 % above ``kalman-lqr-white``'s (the
-    previous model; overall score 0.676 against 0.855, 27 %; most on the low-cost ``sine``,
-    ``mass-step`` and ``noise``, least on ``tilt``). Holding still without pushes (``push``'s
-    first 32 seeds) it costs ``J`` 0.345 (the white filter 0.119, full-state agents 0.018), three
-    quarters of it from the 2 mrad tilt noise. 1 m step on
-    ``SegwayMeasured-v0`` with its default noise (``tests/baselines/test_tracking.py``): 2 %
-    settling time 2.89 s at the nominal rider (the full-state LQR: 2.87 s), steady-state error
-    about 6 mm (the sensor noise makes the cart wander by a few mm); 5.77 / 5.71 / 3.80 / 4.16 s
-    at 40 / 70 / 130 / 160 kg, no fall; no fall on the default ``SegwayMeasured-v0`` either
-    (seeds 0–19; the previous filter dropped 1).
+    Checked
+    -------
+    ``tests/baselines/test_observer_targets.py`` holds its targets on the board's own episodes
+    (``push`` against MRAC, ``rough-terrain`` falls against the LQR's) and
+    ``tests/baselines/test_tracking.py`` its 1 m step across rider masses; its scores are on the
+    board (``leaderboard/LEADERBOARD.md``).
 
     Parameters
     ----------

@@ -330,7 +330,7 @@ def board_csv(document: dict[str, Any]) -> str:
 
 
 def _sim_to_sim_section(rows: list[dict[str, Any]], scen: list[str]) -> list[str]:
-    """Sim-to-sim: each agent's ``step`` (Lagrangian) against ``rigid-body`` and ``rough-terrain`` (issue 7)."""
+    """Sim-to-sim: each agent's ``step`` (Lagrangian) against ``rigid-body`` and ``rough-terrain``."""
     worlds = [w for w in ("rigid-body", "rough-terrain") if w in scen]
     if "step" not in scen or not worlds:
         return []

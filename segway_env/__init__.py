@@ -60,7 +60,7 @@ for _id, _kwargs in _IDS.items():
             kwargs={**_kwargs, "dt": DT},
         )
 
-# The pymunk rigid-body backends (issue 7); pymunk itself is imported only when one is made.
+# The pymunk rigid-body backends; pymunk itself is imported only when one is made.
 # ``*Measured-v0`` observe as ``SegwayMeasured-v0``; RIGID_IDS maps each Lagrangian id to its twin.
 _RIGID_ENTRY_POINTS = {
     "SegwayRigid-v0": ("segway_env.rigid:SegwayRigidEnv", "state"),
@@ -79,7 +79,7 @@ for _id, (_entry_point, _observe) in _RIGID_ENTRY_POINTS.items():
             kwargs={"observe": _observe, "dt": DT},
         )
 
-# The learnable formulation (issue 13): wrappers over the -v0 env, segway_env/formulation.py.
+# The learnable formulation: wrappers over the -v0 env, segway_env/formulation.py.
 for _id, _observe in (("Segway-v1", "state"), ("SegwayMeasured-v1", "measured")):
     if _id not in registry:
         register(
@@ -89,7 +89,7 @@ for _id, _observe in (("Segway-v1", "state"), ("SegwayMeasured-v1", "measured"))
             kwargs={"observe": _observe, "dt": DT},
         )
 
-# The training task of the learned agents (issue 22): the alive-bonus reward whose return is
+# The training task of the learned agents: the alive-bonus reward whose return is
 # const − J, segway_env/train_task.py. Its own name, not a -v1 of Segway: Gymnasium would call
 # Segway-v0 "out of date" on every make.
 if "SegwayTrain-v0" not in registry:

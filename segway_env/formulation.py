@@ -32,7 +32,7 @@ Version History
 ---------------
 - v1: error-coordinate observations, reward scale, fall penalty of 2 s of 1 m error (or J's
   charge for the lost time, ``fall_cost_rate``), training references drawn like the scored ones,
-  optional domain randomisation (issue 13).
+  optional domain randomisation.
 - v0: the paper's formulation (:class:`segway_env.SegwayEnv`), unchanged.
 """
 

@@ -44,7 +44,7 @@ Version History
 ---------------
 - v0: alive bonus equal to the evaluator's fall charge (or ``reward="exp"``, ``exp(−c)`` per
   period), error coordinates, training references, board disturbance families per episode by
-  default (issue 22).
+  default.
 """
 
 from __future__ import annotations
