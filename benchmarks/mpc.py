@@ -40,9 +40,13 @@ class MPCSolveResult:
     rows : int
         Row-steps the agent computed (one per episode and control period).
     qps : int
-        Row-steps that needed a QP (a constraint would bind); ``len(solve_ms)`` solves were timed.
+        Row-steps that needed a QP (a constraint would bind); ``len(solve_ms)`` solves were timed
+        (``qps + retries``).
     fallbacks : int
-        Solves that reached neither "solved" nor "solved inaccurate" and used the clipped LQR force instead.
+        QPs whose warm-started solve and cold retry both reached neither "solved" nor "solved
+        inaccurate"; the clipped LQR force was used instead.
+    retries : int
+        Warm-started solves that failed and were retried from a cold start.
     inaccurate : int
         Solves that ended "solved inaccurate" (used).
     falls : int
@@ -58,6 +62,7 @@ class MPCSolveResult:
     rows: int
     qps: int
     fallbacks: int
+    retries: int
     inaccurate: int
     falls: int
     solve_ms: tuple[float, ...]
@@ -127,6 +132,7 @@ def measure_mpc(scenario: str | Scenario = "tilt", episodes: int | None = None) 
         rows=agent.rows,
         qps=agent.qp_rows,
         fallbacks=agent.fallbacks,
+        retries=agent.retries,
         inaccurate=agent.inaccurate,
         falls=sum(bool(e.metrics["fell"]) for e in run.episodes),
         solve_ms=tuple(1e3 * t for t in agent.solve_times),

@@ -1,4 +1,4 @@
-"""The MPC: equal to the LQR where no constraint is active, constraints kept where one is, timed solves."""
+"""The MPC: equal to the LQR where no constraint is active, constraints kept where one is, a governed target, timed solves."""
 
 from __future__ import annotations
 
@@ -6,8 +6,16 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from baselines import LQRAgent, MPCAgent, rollout
+from baselines import Episode, LQRAgent, MPCAgent, rollout
+from baselines.mpc import GOVERNOR_TILT
 from segway_env import StepReference
+
+
+def _step_from_rest(agent: MPCAgent | LQRAgent, length: float, rider_mass: float, steps: int = 1000) -> Episode:
+    """A ``length`` m step from rest for a ``rider_mass`` kg rider (no noise)."""
+    env = gym.make("Segway-v0", rider_mass_range=None)
+    options = {"reference": StepReference(length), "initial_state": [0.0, 0.0, 0.0, 0.0], "rider_mass": rider_mass}
+    return rollout(agent, env, seed=0, options=options, steps=steps)
 
 
 def _hold_from(agent: MPCAgent | LQRAgent, tilt: float, steps: int = 1000) -> tuple[bool, float]:
@@ -28,7 +36,8 @@ def test_mpc_is_the_lqr_where_no_constraint_is_active() -> None:
     np.testing.assert_allclose(a_mpc, a_lqr, rtol=1e-12, atol=1e-12)
     assert mpc.qp_rows == 0 and mpc.solve_times == []  # the shortcut: no QP was needed
     n = len(mpc.block_starts) + len(mpc.tilt_samples)
-    assert state is not None and [s.shape for s in state] == [(64, n), (64, n)]
+    assert state is not None and [s.shape for s in state] == [(64, n), (64, n), (64,)]
+    np.testing.assert_array_equal(state[2], obs[:, 4])  # every target within reach: the governor passes r
     # The terminal cost is the DARE solution, so the unconstrained plan is the LQR's.
     np.testing.assert_allclose(mpc.P, mpc.Ad.T @ mpc.P @ mpc.Ad - mpc.Ad.T @ mpc.P @ mpc.Bd @ mpc.K + mpc.Q, atol=1e-8)
 
@@ -66,13 +75,64 @@ def test_mpc_keeps_the_rider_from_a_tilt_the_lqr_drops(tilt: float) -> None:
 
 
 def test_mpc_counts_a_fallback_and_uses_the_clipped_lqr() -> None:
-    mpc = MPCAgent(max_iter=1)  # OSQP cannot converge in one iteration
+    mpc = MPCAgent(max_iter=1)  # OSQP cannot converge in one iteration, warm or cold
     obs = np.array([0.0, 0.0, 0.38, 0.0, 0.0, 0.0])
     action, _ = mpc.predict(obs)
-    assert mpc.fallbacks == 1 and mpc.qp_rows == 1
+    assert mpc.fallbacks == 1 and mpc.retries == 1 and mpc.qp_rows == 1 and len(mpc.solve_times) == 2
     assert float(action[0]) == pytest.approx(1.0)  # the LQR asks for more than the limit
     mpc.reset_stats()
-    assert (mpc.fallbacks, mpc.qp_rows, mpc.rows, mpc.solve_times) == (0, 0, 0, [])
+    assert (mpc.fallbacks, mpc.retries, mpc.qp_rows, mpc.rows, mpc.solve_times) == (0, 0, 0, 0, [])
+
+
+def test_mpc_retries_a_failed_warm_start_cold() -> None:
+    """A warm start far from the solution exhausts the iterations; the cold retry solves the QP."""
+    obs = np.array([[0.0, 0.0, 0.38, 0.0, 0.0, 0.0]])
+    cold = MPCAgent(max_iter=500)
+    expected, _ = cold.predict(obs)
+    assert (cold.retries, cold.fallbacks) == (0, 0)
+    mpc = MPCAgent(max_iter=500)
+    fresh = mpc.initial_memory(obs[:, 0])
+    bad = (np.full_like(fresh[0], 1e4), np.full_like(fresh[1], -1e8), fresh[2])
+    action, _ = mpc.predict(obs, bad)
+    assert (mpc.retries, mpc.fallbacks, len(mpc.solve_times)) == (1, 0, 2)
+    np.testing.assert_allclose(action, expected, atol=1e-6)
+
+
+def test_governed_target_keeps_the_plan_within_its_bounds() -> None:
+    """From rest, a 3 m target is cut to the longest step whose LQR plan keeps the force and tilt bounds."""
+    mpc = MPCAgent()
+    obs = np.array([[0.0, 0.0, 0.0, 0.0, 3.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.5, 0.0]])
+    _, state = mpc.predict(obs)
+    assert state is not None
+    far, near = state[2]
+    assert 0.0 < far < 3.0 and near == 0.5  # half a metre is within reach: r itself
+    e = np.array([-far, 0.0, 0.0, 0.0])
+    force, tilt = np.abs(mpc._plan_force @ e).max(), np.abs(mpc._plan_tilt @ e).max()
+    assert force <= 1.0 + 1e-9 and tilt <= GOVERNOR_TILT + 1e-9
+    assert max(force, tilt / GOVERNOR_TILT) == pytest.approx(1.0)  # the binding bound is met, not undershot
+    assert mpc.qp_rows == 0  # the governed plan needs no QP
+    # A target already reached stays put, and a broken bound (a large tilt) only stops the target moving.
+    _, state = mpc.predict(np.array([[0.0, 0.0, 0.38, 0.0, 0.0, 0.0], [0.0, 0.0, 0.38, 0.0, 1.0, 0.0]]))
+    assert state is not None and state[2][0] == 0.0 and 0.0 <= state[2][1] < 1.0
+
+
+def test_mpc_governor_keeps_a_heavy_rider_on_a_long_step() -> None:
+    """2.6 m from rest at 160 kg (not a board condition): the LQR and the ungoverned MPC fall, the governed one arrives."""
+    assert _step_from_rest(LQRAgent(), 2.6, 160.0, steps=400).fell
+    assert _step_from_rest(MPCAgent(governor_tilt=None), 2.6, 160.0, steps=400).fell
+    mpc = MPCAgent()
+    ep = _step_from_rest(mpc, 2.6, 160.0)
+    assert not ep.fell and abs(ep.states[-1, 0] - 2.6) < 0.05
+    assert np.abs(ep.states[:, 2]).max() < 0.25 and mpc.fallbacks == 0
+
+
+def test_mpc_governor_is_idle_on_a_reachable_step() -> None:
+    """The 1 m step: the target is r at every period and the MPC is the LQR, action for action."""
+    mpc = MPCAgent()
+    ep = _step_from_rest(mpc, 1.0, 100.0, steps=600)
+    lqr_actions, _ = LQRAgent().predict(ep.observations[:-1])
+    np.testing.assert_allclose(ep.actions, lqr_actions[:, 0], rtol=0, atol=1e-7)  # float32 actions
+    assert all(np.array_equal(m[2], [1.0]) for m in ep.memories) and mpc.qp_rows == 0
 
 
 def test_mpc_warm_start_is_per_row_and_reset_at_episode_start() -> None:
@@ -96,3 +156,5 @@ def test_mpc_refuses_bad_options() -> None:
         MPCAgent(tilt_limit=-0.1)
     with pytest.raises(ValueError, match="force_limit must be finite and > 0"):
         MPCAgent(force_limit=0.0)
+    with pytest.raises(ValueError, match="governor_tilt must be finite and > 0"):
+        MPCAgent(governor_tilt=0.0)

@@ -13,7 +13,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import baselines
-from baselines import Agent, PIDAgent
+from baselines import Agent, MPCAgent, PIDAgent
 from tests.baselines.conftest import AGENT_CLASSES
 
 
@@ -62,8 +62,9 @@ def test_satisfies_protocol_and_shapes(agent: Any) -> None:
 def test_actions_are_clipped(agent: Any) -> None:
     obs = np.zeros(agent.obs_dim)
     obs[0] = 4.0  # 4 m behind a zero reference: the linear law asks for far more than max_force
-    if isinstance(agent, PIDAgent):
-        obs = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])  # its lean limit bounds the position loop's ask; a tilt is not
+    if isinstance(agent, PIDAgent | MPCAgent):
+        # The PID's lean limit bounds the position loop's ask, the MPC's governor a far target's; a tilt is not.
+        obs = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
     if agent.env_id == "SegwayMeasured-v0":
         state = (np.array([[4.0, 0.0, 0.0, 0.0, 0.0]]),)  # [x, ẋ, θ, θ̇, d]
         action, _ = agent.predict(obs[None, :], state=state)
