@@ -87,16 +87,19 @@ class MPCAgent(ClassicalAgent):
     (one matrix product); only rows where a constraint would be active go to OSQP. With no
     active constraint the action is the LQR's (tests/baselines/test_mpc.py checks it to 1e-12).
 
-    Why 1.5 s, blocks of 0.1 s and a 0.25 rad tilt limit
-    ----------------------------------------------------
+    Why 1.5 s, blocks of 0.1 s and a 0.2 rad tilt limit
+    ---------------------------------------------------
     The LQR's dominant closed-loop poles are at −1.18 ± 0.77j rad/s (time constant 0.85 s). From
     a large tilt the force limit binds for the first half second and the rider's backswing (the
     LQR's fall backwards) peaks about a second after the start: the horizon must reach past that
     peak for the tilt constraint to brake before the backswing is built up. Blocks of 10 periods
     (0.1 s, an eighth of the time constant) keep the QP at 16 moves and 16 slacks. The limit sits
     below the tilts it must hold (the model is linear, the rider is not: at 0.4 rad ``cos θ`` is
-    0.92), so that the plan brakes early enough for the nonlinear backswing; it was chosen on
-    initial tilts 0.36–0.42 rad (``docs/agents.md``, "MPC").
+    0.92), so that the plan brakes early enough for the nonlinear backswing, and further below the
+    recovery limit of a heavy rider, whose backswing the nominal model underestimates (and more
+    so behind a Kalman estimate, :class:`baselines.ObserverLQRAgent` with ``regulator="mpc"``). It was
+    chosen on initial tilts of 0.25–0.42 rad at 100 kg and 0.8–0.9 ``θ_lim`` at 80–140 kg, with
+    the full state and behind the filter (``docs/agents.md``, "MPC").
 
     Reference governor
     ------------------
@@ -166,7 +169,7 @@ class MPCAgent(ClassicalAgent):
     force_limit : float, optional
         Hard limit on ``|F|``, N (default ``max_force``, the env's actuator).
     tilt_limit : float
-        Soft limit on ``|θ|`` at the samples, rad (default 0.25; the env's fall angle is 0.6).
+        Soft limit on ``|θ|`` at the samples, rad (default 0.2; the env's fall angle is 0.6).
     tilt_penalty : float
         Weight ``ρ`` of a slack, cost units per rad² per sample (default 1e4; the env's tilt weight
         is 1 per rad² per period).
@@ -191,7 +194,7 @@ class MPCAgent(ClassicalAgent):
         horizon: int = 150,
         block: int = 10,
         force_limit: float | None = None,
-        tilt_limit: float = 0.25,
+        tilt_limit: float = 0.2,
         tilt_penalty: float = 1e4,
         governor_tilt: float | None = GOVERNOR_TILT,
         max_iter: int = 20_000,

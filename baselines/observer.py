@@ -1,4 +1,4 @@
-r"""LQR on a steady-state Kalman estimate from the measured outputs (paper §4.3–4.4, Eqs. 28–33)."""
+r"""LQR (or the MPC around it) on a steady-state Kalman estimate from the measured outputs (paper §4.3–4.4, Eqs. 28–33)."""
 
 from __future__ import annotations
 
@@ -19,11 +19,15 @@ from baselines._common import (
     require_stable,
 )
 from baselines.lqr import LQRAgent
+from baselines.mpc import MPCAgent
 from segway_env import DT, CostWeights, SegwayParams
 from segway_env.dynamics import OUTPUT_MATRIX, linearize, segway_rhs
 from segway_env.env import DEFAULT_MEASURED_NOISE
 
 __all__ = ["ObserverLQRAgent", "disturbance_inputs"]
+
+#: The laws :class:`ObserverLQRAgent` can apply to its estimate.
+_REGULATORS = ("lqr", "mpc")
 
 
 def disturbance_inputs(params: SegwayParams, dt: float) -> FloatArray:
@@ -106,10 +110,24 @@ class ObserverLQRAgent(ClassicalAgent):
     LQR) and of ``A_f − L C_f`` (the filter), with or without compensation; both are checked at
     construction.
 
+    The law on the estimate
+    -----------------------
+    ``regulator="lqr"`` (the default, paper Eq. 33) applies ``K`` to the estimate. ``regulator="mpc"``
+    applies :class:`baselines.MPCAgent` to it instead (built with the same model, weights and
+    ``force_limit``): its reference governor moves the target towards ``r`` only as far as the
+    LQR plan from ``ŝ`` stays within the force and tilt bounds, and its QP plans the force where
+    the plan from ``ŝ`` would break the force limit or the tilt limit; elsewhere it is ``K`` on
+    the estimate, as with ``"lqr"``. This is the law an engineer ships on a saturating actuator:
+    the linear one drops the rider wherever a long step or a large tilt saturates it. The filter
+    is unchanged (it is fed the commanded force, which the MPC keeps within the limit); the MPC's
+    counters (``fallbacks``, ``qp_rows``, …) are on :attr:`mpc`.
+
     Memory (``state``)
     ------------------
     ``(z_pred,)``: the a-priori estimate :math:`\hat z_{k|k-1} = [x, ẋ, θ, θ̇, d]`, shape
-    ``(n, 5)`` (``(n, 4)`` with ``slope_noise_std=0``). A fresh episode starts from the first
+    ``(n, 5)`` (``(n, 4)`` with ``slope_noise_std=0``); with ``regulator="mpc"`` followed by the
+    MPC's memory (:meth:`baselines.MPCAgent.initial_memory`, the target held at the first
+    measured position). A fresh episode starts from the first
     measurement with zero velocities and ``d = 0``. The a-posteriori estimates of the last call
     are kept in :attr:`last_estimate` (the state, ``(n, 4)``) and :attr:`last_disturbance`
     (``d̂``, N) for plots.
@@ -141,6 +159,10 @@ class ObserverLQRAgent(ClassicalAgent):
     feed_forward : bool
         Feed ``ṙ`` forward as :class:`LQRFeedForwardAgent` does: the gain acts on the estimated
         tracking error ``[x̂ − r, ẋ̂ − ṙ, θ̂, θ̇̂]`` (the ``kalman-lqr-ff`` row).
+    regulator : {"lqr", "mpc"}
+        The law on the estimate: ``"lqr"`` (default) the gain ``K``, paper Eq. 33; ``"mpc"`` the
+        constrained :class:`MPCAgent` around the same gain (its reference governor, force limit
+        and tilt limit; the same ``force_limit``), fed ``ŝ`` and, with ``feed_forward``, ``ṙ``.
     """
 
     env_id: ClassVar[str] = "SegwayMeasured-v0"
@@ -161,6 +183,7 @@ class ObserverLQRAgent(ClassicalAgent):
         compensate: bool = False,
         force_limit: float | None = None,
         feed_forward: bool = False,
+        regulator: str = "lqr",
     ) -> None:
         super().__init__(max_force=max_force, dt=dt)
         self.lqr = LQRAgent(params=params, max_force=max_force, dt=dt, weights=weights)
@@ -190,6 +213,15 @@ class ObserverLQRAgent(ClassicalAgent):
         self.feed_forward = feed_forward
         self.force_limit = (
             None if force_limit is None else min(check_positive("force_limit", force_limit, "N"), self.max_force)
+        )
+        if regulator not in _REGULATORS:
+            raise ValueError(f"regulator must be one of {list(_REGULATORS)}, got {regulator!r}; e.g. regulator='mpc'")
+        self.regulator = regulator
+        #: The constrained law on the estimate (``regulator="mpc"``), else ``None``; it keeps its own counters.
+        self.mpc: MPCAgent | None = (
+            MPCAgent(params=params, max_force=max_force, dt=dt, weights=weights, force_limit=force_limit)
+            if regulator == "mpc"
+            else None
         )
         self.C = np.array(OUTPUT_MATRIX)
         Rv = np.diag(std**2)
@@ -242,7 +274,7 @@ class ObserverLQRAgent(ClassicalAgent):
         s = np.zeros((obs.shape[0], self.n_filter))
         s[:, 0] = obs[:, 0]
         s[:, 2] = obs[:, 1]
-        return (s,)
+        return (s,) if self.mpc is None else (s, *self.mpc.initial_memory(obs[:, 0]))
 
     def _control(self, obs: FloatArray, state: State | None) -> tuple[FloatArray, State | None]:
         if state is None:  # pragma: no cover - predict always passes a state for stateful agents
@@ -252,12 +284,18 @@ class ObserverLQRAgent(ClassicalAgent):
         s_post = s_pred + innovation @ self.M.T
         error = s_post - obs[:, 2:] @ self._ref_map.T
         force = -(error @ self.Kf.T)[:, 0]
+        memory: State = ()
+        if self.mpc is not None:
+            # The MPC's law on the same error (it subtracts the reference itself), d̂ compensated after it.
+            refs = obs[:, 2:] * np.diag(self._ref_map[:2, :2])
+            action, memory = self.mpc.plan(s_post[:, :4], refs[:, 0], refs[:, 1], state[1:])
+            force = action * self.max_force - (error[:, 4:] @ self.Kf[0, 4:])
         limit = self.max_force if self.force_limit is None else self.force_limit
         applied = np.clip(force, -limit, limit)
         s_next = s_post @ self.Af.T + applied[:, None] @ self.Bf.T
         self.last_estimate = s_post[:, :4]
         self.last_disturbance = s_post[:, 4] if self.n_filter == 5 else np.zeros(s_post.shape[0])
-        return force / self.max_force, (s_next,)
+        return force / self.max_force, (s_next, *memory)
 
     def as_statespace(self) -> Any:
         r"""The linear (unsaturated) observer-controller at ``dt``, state :math:`\hat z_{k|k-1}`.

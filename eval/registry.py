@@ -115,9 +115,13 @@ _BUILT_IN: dict[str, tuple[AgentFactory, str]] = {
     # The filter without the terrain-force state (white cart-force and push noise only): cheaper on the
     # default scenarios, falls more often on rough-terrain; on the board so the trade-off is visible. Its
     # noise model (cart force 25 N, push 50 N per sample) was chosen on training seeds (docs/agents.md).
-    "kalman-lqr-white": (_baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE), "classical"),
-    # The same filter with lqr-ff's ṙ feed-forward.
-    "kalman-lqr-ff": (_baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE, feed_forward=True), "classical"),
+    # Its law on the estimate is the MPC's (the LQR where no constraint binds), as an engineer would ship it.
+    "kalman-lqr-white": (_baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE, regulator="mpc"), "classical"),
+    # The same filter and law with lqr-ff's ṙ feed-forward.
+    "kalman-lqr-ff": (
+        _baseline("ObserverLQRAgent", "baselines", **_WHITE_NOISE, feed_forward=True, regulator="mpc"),
+        "classical",
+    ),
     "mrac": (_baseline("MRACAgent"), "classical"),
     "pid": (_baseline("PIDAgent"), "classical"),
     "balance-only": (_baseline("BalanceOnlyAgent", "baselines.sanity"), "sanity"),

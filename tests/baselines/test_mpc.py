@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -84,18 +87,43 @@ def test_mpc_counts_a_fallback_and_uses_the_clipped_lqr() -> None:
     assert (mpc.fallbacks, mpc.retries, mpc.qp_rows, mpc.rows, mpc.solve_times) == (0, 0, 0, 0, [])
 
 
+class _FailsFirstSolve:
+    """OSQP with its first ``solve`` reported as "maximum iterations reached" (status -2)."""
+
+    def __init__(self, solver: Any) -> None:
+        self.solver, self.calls, self.warm_starts, self.settings = solver, 0, [], []
+
+    def update(self, **kwargs: Any) -> None:
+        self.solver.update(**kwargs)
+
+    def update_settings(self, **kwargs: Any) -> None:
+        self.settings.append(kwargs)
+        self.solver.update_settings(**kwargs)
+
+    def warm_start(self, *, x: np.ndarray, y: np.ndarray) -> None:
+        self.warm_starts.append((x.copy(), y.copy()))
+        self.solver.warm_start(x=x, y=y)
+
+    def solve(self, raise_error: bool = False) -> Any:
+        self.calls += 1
+        result = self.solver.solve(raise_error=raise_error)
+        return SimpleNamespace(info=SimpleNamespace(status_val=-2)) if self.calls == 1 else result
+
+
 def test_mpc_retries_a_failed_warm_start_cold() -> None:
-    """A warm start far from the solution exhausts the iterations; the cold retry solves the QP."""
+    """A failed warm-started solve is solved again from zero with the initial rho; the plan is the QP's."""
     obs = np.array([[0.0, 0.0, 0.38, 0.0, 0.0, 0.0]])
-    cold = MPCAgent(max_iter=500)
-    expected, _ = cold.predict(obs)
-    assert (cold.retries, cold.fallbacks) == (0, 0)
-    mpc = MPCAgent(max_iter=500)
+    expected, _ = MPCAgent().predict(obs)
+    mpc = MPCAgent()
+    flaky = _FailsFirstSolve(mpc._solver)
+    mpc._solver = flaky
     fresh = mpc.initial_memory(obs[:, 0])
-    bad = (np.full_like(fresh[0], 1e4), np.full_like(fresh[1], -1e8), fresh[2])
-    action, _ = mpc.predict(obs, bad)
-    assert (mpc.retries, mpc.fallbacks, len(mpc.solve_times)) == (1, 0, 2)
-    np.testing.assert_allclose(action, expected, atol=1e-6)
+    warm = (np.full_like(fresh[0], 0.1), np.full_like(fresh[1], 0.1), fresh[2])
+    action, _ = mpc.predict(obs, warm)
+    assert (mpc.retries, mpc.fallbacks, mpc.qp_rows, len(mpc.solve_times)) == (1, 0, 1, 2)
+    assert np.all(flaky.warm_starts[0][0] == 0.1) and all(np.all(v == 0.0) for v in flaky.warm_starts[1])
+    assert flaky.settings == [{"rho": 0.1}]
+    np.testing.assert_allclose(action, expected, atol=1e-4)  # OSQP's tolerance
 
 
 def test_governed_target_keeps_the_plan_within_its_bounds() -> None:
@@ -117,12 +145,12 @@ def test_governed_target_keeps_the_plan_within_its_bounds() -> None:
 
 
 def test_mpc_governor_keeps_a_heavy_rider_on_a_long_step() -> None:
-    """2.6 m from rest at 160 kg (not a board condition): the LQR and the ungoverned MPC fall, the governed one arrives."""
-    assert _step_from_rest(LQRAgent(), 2.6, 160.0, steps=400).fell
-    assert _step_from_rest(MPCAgent(governor_tilt=None), 2.6, 160.0, steps=400).fell
+    """3.2 m from rest at 160 kg (not a board condition): the LQR and the ungoverned MPC fall, the governed one arrives."""
+    assert _step_from_rest(LQRAgent(), 3.2, 160.0, steps=400).fell
+    assert _step_from_rest(MPCAgent(governor_tilt=None), 3.2, 160.0, steps=400).fell
     mpc = MPCAgent()
-    ep = _step_from_rest(mpc, 2.6, 160.0)
-    assert not ep.fell and abs(ep.states[-1, 0] - 2.6) < 0.05
+    ep = _step_from_rest(mpc, 3.2, 160.0)
+    assert not ep.fell and abs(ep.states[-1, 0] - 3.2) < 0.05
     assert np.abs(ep.states[:, 2]).max() < 0.25 and mpc.fallbacks == 0
 
 

@@ -99,7 +99,8 @@ def test_the_white_noise_kalman_variant_is_the_filter_without_the_terrain_state(
     white, full = make_agent("kalman-lqr-white"), make_agent("kalman-lqr")
     assert (white.process_noise_std, white.push_noise_std, white.slope_noise_std) == (25.0, 50.0, 0.0)
     assert full.slope_noise_std > 0.0 and agent_env_id(white) == "SegwayMeasured-v0"
-    assert np.array_equal(white.K, full.K)  # the same regulator: only the estimate differs
+    assert np.array_equal(white.K, full.K)  # the same gain, which the white row applies through the MPC
+    assert (white.regulator, full.regulator) == ("mpc", "lqr")
 
 
 def test_the_feed_forward_kalman_variant_adds_the_rate_reference_to_the_white_filter() -> None:
