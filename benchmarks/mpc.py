@@ -1,4 +1,4 @@
-"""MPC solve time: every OSQP solve of :class:`baselines.MPCAgent` on one evaluator scenario.
+"""MPC solve time: every OSQP solve of :class:`baselines.MPCAgent` (or a row built on it) on one evaluator scenario.
 
 The MPC calls OSQP only in the rows whose predicted LQR plan would break a constraint (the LQR
 elsewhere), so two figures matter: the time of one QP solve (mean, median, p95, max; setup
@@ -103,8 +103,8 @@ def large_tilt_scenario() -> Scenario:
     )
 
 
-def measure_mpc(scenario: str | Scenario = "tilt", episodes: int | None = None) -> MPCSolveResult:
-    """Run :class:`baselines.MPCAgent` on an evaluator scenario and collect its solve times.
+def measure_mpc(scenario: str | Scenario = "tilt", episodes: int | None = None, agent: str = "mpc") -> MPCSolveResult:
+    """Run an MPC agent on an evaluator scenario and collect its solve times.
 
     Parameters
     ----------
@@ -114,27 +114,37 @@ def measure_mpc(scenario: str | Scenario = "tilt", episodes: int | None = None) 
         such as :func:`large_tilt_scenario`.
     episodes : int, optional
         Seeds per condition instead of the registered scenario's default (a smoke run); must be >= 1.
+    agent : str
+        A registered agent whose law is :class:`baselines.MPCAgent`: ``mpc`` (default), or a Kalman
+        row that applies it to its estimate (``kalman-lqr-white``, ``kalman-lqr-ff``); the counts are
+        the MPC's.
     """
     from baselines import MPCAgent
+    from eval.registry import make_agent
     from eval.runner import run_scenario
     from eval.scenarios import get_scenario, scenario_with_episodes
 
     spec = get_scenario(scenario) if isinstance(scenario, str) else scenario
     if episodes is not None:
         spec = scenario_with_episodes(spec, episodes)
-    agent = MPCAgent()
+    built = make_agent(agent)
+    mpc = built if isinstance(built, MPCAgent) else getattr(built, "mpc", None)
+    if not isinstance(mpc, MPCAgent):
+        raise ValueError(
+            f"agent {agent!r} does not plan with MPCAgent; pass 'mpc', 'kalman-lqr-white' or 'kalman-lqr-ff'"
+        )
     start = time.perf_counter()
-    run = run_scenario(agent, spec)
+    run = run_scenario(built, spec)
     wall = time.perf_counter() - start
     return MPCSolveResult(
         scenario=f"{spec.name} v{spec.version}",
         episodes=len(run.episodes),
-        rows=agent.rows,
-        qps=agent.qp_rows,
-        fallbacks=agent.fallbacks,
-        retries=agent.retries,
-        inaccurate=agent.inaccurate,
+        rows=mpc.rows,
+        qps=mpc.qp_rows,
+        fallbacks=mpc.fallbacks,
+        retries=mpc.retries,
+        inaccurate=mpc.inaccurate,
         falls=sum(bool(e.metrics["fell"]) for e in run.episodes),
-        solve_ms=tuple(1e3 * t for t in agent.solve_times),
+        solve_ms=tuple(1e3 * t for t in mpc.solve_times),
         wall_s=wall,
     )

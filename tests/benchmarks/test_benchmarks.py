@@ -139,3 +139,14 @@ def test_mpc_measurement_without_a_binding_constraint_reports_no_solve() -> None
     assert s["per_row"] == 0.0 and all(np.isnan(s[k]) for k in ("mean", "median", "p95", "max"))
     assert "| n/a | n/a | n/a | n/a | 0.0000 |" in "\n".join(_mpc_lines((res,)))
     assert "Not measured" in "\n".join(_mpc_lines(()))
+
+
+def test_mpc_measurement_of_a_kalman_row_counts_its_mpc() -> None:
+    """A Kalman row that applies the MPC to its estimate: the counts are those of its MPC; a plain LQR is refused."""
+    from benchmarks.mpc import measure_mpc
+
+    res = measure_mpc("tilt-edge", episodes=1, agent="kalman-lqr-ff")
+    assert res.episodes == 4 and res.rows == 4 * 1000 and res.falls == 0
+    assert len(res.solve_ms) == res.qps + res.retries and res.qps > 0
+    with pytest.raises(ValueError, match="does not plan with MPCAgent"):
+        measure_mpc("step", episodes=1, agent="lqr")
