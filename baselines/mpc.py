@@ -117,9 +117,9 @@ class MPCAgent(ClassicalAgent):
 
         g_k = g_{k-1} + \kappa_k (r_k - g_{k-1}), \qquad \kappa_k \in [0, 1]\ \text{largest such that}
 
-    the unconstrained (LQR) plan from the current state to ``g_k`` keeps ``|F| ≤ F_lim`` at every
-    period of the horizon and ``|θ| ≤ governor_tilt`` at every period from the next on. The plan is
-    linear in ``κ``, so ``κ_k`` is a minimum over closed-form bounds (no QP). A constraint that the
+    the unconstrained (LQR) plan from the current state to ``g_k`` keeps ``|F| ≤ F_lim`` and
+    ``|θ| ≤ governor_tilt`` at the MPC's constraint samples (the block starts, and ``N`` for the
+    tilt). The plan is linear in ``κ``, so ``κ_k`` is a minimum over closed-form bounds (no QP). A constraint that the
     current state already breaks (a push, a large tilt) may not be made worse by moving the target,
     and only forbids that (``κ = 0`` holds the target where it is). ``g`` starts at the measured
     position at an episode start. Where ``κ_k = 1`` the target is ``r`` itself, so with no active
@@ -281,9 +281,6 @@ class MPCAgent(ClassicalAgent):
         # Warm-start shift: the move (sample) of now+k is the previous plan's at k + 1.
         self._shift_w = block_of[np.minimum(np.asarray(ks) + 1, N - 1)]
         self._shift_s = np.minimum(np.searchsorted(np.asarray(ts), np.asarray(ts) + 1), n_s - 1)
-        # The governor's plan: the free (LQR) response at every period, force at k = 0 … N − 1, tilt at 1 … N.
-        self._plan_force = force_free / F  # (N, 4)
-        self._plan_tilt = free[1:, 2, :]  # (N, 4)
 
     def reset_stats(self) -> None:
         """Forget the timing and counters."""
@@ -311,17 +308,22 @@ class MPCAgent(ClassicalAgent):
         bound, rad. Returns ``r`` itself in the rows where the whole step to it is admissible.
         """
         step = r - target
-        kappa = np.ones(r.shape[0])
+        moving = np.flatnonzero(step != 0.0)  # elsewhere the target is r already
+        governed = r.copy()
+        if moving.size == 0:
+            return governed
+        kappa = np.ones(moving.size)
         f_lim = self.force_limit / self.max_force
-        for rows, limit in ((self._plan_force, f_lim), (self._plan_tilt, tilt)):
-            now = e @ rows.T  # (n, N): the plan towards the held target
-            slope = -step[:, None] * rows[:, 0]  # its change per unit of kappa (e_x moves by -kappa * step)
+        for rows, limit in ((self._free_force, f_lim), (self._free_tilt, tilt)):
+            now = e[moving] @ rows.T  # the plan towards the held target, at the constraint samples
+            slope = -step[moving, None] * rows[:, 0]  # its change per unit of kappa (e_x moves by -kappa * step)
             bound = np.maximum(limit, np.abs(now))  # a broken constraint may not get worse
             room = bound - np.sign(slope) * now
             allowed = np.divide(room, np.abs(slope), out=np.full_like(now, np.inf), where=slope != 0.0)
             kappa = np.minimum(kappa, allowed.min(axis=1))
         kappa = np.clip(kappa, 0.0, 1.0)
-        return np.where(kappa >= 1.0, r, target + kappa * step)
+        governed[moving] = np.where(kappa >= 1.0, r[moving], target[moving] + kappa * step[moving])
+        return governed
 
     def plan(self, s: FloatArray, r: FloatArray, r_dot: FloatArray, memory: State) -> tuple[FloatArray, State]:
         """The normalised force (n,) for states ``s`` (n, 4), references ``r`` (n,) m, ``ṙ`` (n,) m/s fed forward.

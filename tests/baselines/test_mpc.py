@@ -135,7 +135,7 @@ def test_governed_target_keeps_the_plan_within_its_bounds() -> None:
     far, near = state[2]
     assert 0.0 < far < 3.0 and near == 0.5  # half a metre is within reach: r itself
     e = np.array([-far, 0.0, 0.0, 0.0])
-    force, tilt = np.abs(mpc._plan_force @ e).max(), np.abs(mpc._plan_tilt @ e).max()
+    force, tilt = np.abs(mpc._free_force @ e).max(), np.abs(mpc._free_tilt @ e).max()  # at the samples
     assert force <= 1.0 + 1e-9 and tilt <= GOVERNOR_TILT + 1e-9
     assert max(force, tilt / GOVERNOR_TILT) == pytest.approx(1.0)  # the binding bound is met, not undershot
     assert mpc.qp_rows == 0  # the governed plan needs no QP
