@@ -52,8 +52,7 @@ def tilt_limit(rider_mass: float, max_force: float = DEFAULT_MAX_FORCE, params: 
         raise ValueError(f"rider_mass must be a finite mass > 0 kg, got {rider_mass!r}")
     if not (math.isfinite(max_force) and max_force > 0):
         raise ValueError(f"max_force must be a finite force > 0 N, got {max_force!r}")
-    p = (params or SegwayParams()).with_rider_mass(rider_mass)
-    return math.atan(max_force / (p.total_mass * p.g))
+    return (params or SegwayParams()).with_rider_mass(rider_mass).tilt_limit(max_force)
 
 
 def lqr_saturating_step(max_force: float = DEFAULT_MAX_FORCE) -> float:

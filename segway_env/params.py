@@ -83,6 +83,14 @@ class SegwayParams:
         """Determinant of the upright mass matrix, ``I(M + m) + M m l²`` (paper Eq. 12), kg²·m²."""
         return self.I * self.total_mass + self.M * self.m * self.l**2
 
+    def tilt_limit(self, max_force: float) -> float:
+        """``θ_lim = atan(F / ((M + m) g))``, rad: the largest tilt from rest a force ``F`` (N) can stop.
+
+        Beyond it ``θ̈ > 0`` whatever the controller does (:mod:`eval.plant_limits` derives it).
+        """
+        _check_positive("SegwayParams.tilt_limit", "max_force", max_force)
+        return math.atan(max_force / (self.total_mass * self.g))
+
     def with_rider_mass(self, rider_mass: float) -> SegwayParams:
         """Return a copy with rider mass ``m = rider_mass`` (kg), validated."""
         return dataclasses.replace(self, m=float(rider_mass))

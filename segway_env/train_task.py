@@ -37,6 +37,13 @@ rewards and nothing else. Its return is not an affine function of ``J`` (it satu
 ``c``), but it needs no return normalisation and leaves the tracking term unshrunk; which form a
 recipe trains on is in ``train/hyperparams`` and ``agents/zoo/RECIPE.md``.
 
+``start_margin=f`` draws only episodes a full force could recover: an episode whose initial tilt
+``|θ₀|`` is at least ``f · θ_lim`` (:meth:`segway_env.SegwayParams.tilt_limit` of its rider mass
+and its force, ``max_force`` or a smaller ``force_limit``) is redrawn whole (family, mass,
+reference and start) from the continuing streams, so every episode is one that a controller can
+keep and a fall is always the policy's. ``None`` (the default) keeps every draw, doomed ones
+included.
+
 The class is a :class:`gymnasium.Env` of its own (``gym.make("SegwayTrain-v0").unwrapped`` has
 the registered observation and reward), built around a ``Segway-v1`` env that it steps.
 
@@ -44,7 +51,7 @@ Version History
 ---------------
 - v0: alive bonus equal to the evaluator's fall charge (or ``reward="exp"``, ``exp(−c)`` per
   period), error coordinates, training references, board disturbance families per episode by
-  default.
+  default; ``start_margin`` (off by default) redraws episodes that start beyond recovery.
 """
 
 from __future__ import annotations
@@ -60,7 +67,7 @@ from segway_env.env import SegwayEnv
 from segway_env.formulation import TrainingReferences, make_segway_v1
 from segway_env.randomisation import FamilyEnv
 
-__all__ = ["ALIVE_BONUS", "REWARDS", "TRAIN_REWARD_SCALE", "SegwayTrainEnv"]
+__all__ = ["ALIVE_BONUS", "MAX_REDRAWS", "REWARDS", "TRAIN_REWARD_SCALE", "SegwayTrainEnv"]
 
 ObsArray = NDArray[np.float32]
 #: Alive bonus per s of upright time: the evaluator's ``FALL_COST_RATE`` (``eval.metrics``).
@@ -69,6 +76,8 @@ ALIVE_BONUS = 10.0
 TRAIN_REWARD_SCALE = 10.0
 #: The reward forms: ``"alive"`` (``reward_scale · Δt · (b − c)``) and ``"exp"`` (``exp(−c)``).
 REWARDS = ("alive", "exp")
+#: ``start_margin``: redraws of one reset before it gives up with an error.
+MAX_REDRAWS = 100
 
 
 def _positive(name: str, value: Any, example: str) -> float:
@@ -94,6 +103,8 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         One of the board's disturbance families per episode (default ``True``).
     training_references : TrainingReferences or None
         Per-episode references (default :class:`TrainingReferences` ``()``).
+    start_margin : float in (0, 1] or None
+        Redraw an episode whose ``|θ₀| ≥ start_margin · θ_lim`` (module docstring); ``None`` keeps all.
     **v0_kwargs
         Every ``Segway-v0`` keyword (``dt``, ``horizon``, ``reference``, ``rider_mass_range``, ...).
     """
@@ -110,6 +121,7 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         reward_scale: float = TRAIN_REWARD_SCALE,
         randomise: bool = True,
         training_references: TrainingReferences | None = None,
+        start_margin: float | None = None,
         **v0_kwargs: Any,
     ) -> None:
         if reward not in REWARDS:
@@ -117,6 +129,14 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         if reward == "exp" and (alive_bonus != ALIVE_BONUS or reward_scale != TRAIN_REWARD_SCALE):
             raise ValueError("reward='exp' takes no alive_bonus or reward_scale (it is exp(-c) per period); drop them")
         self.reward = reward
+        if start_margin is not None and not (
+            isinstance(start_margin, (int, float)) and not isinstance(start_margin, bool) and 0 < start_margin <= 1
+        ):
+            raise ValueError(
+                f"start_margin must be a fraction of the tilt limit in (0, 1] or None, got {start_margin!r}; "
+                "e.g. start_margin=0.9"
+            )
+        self.start_margin = None if start_margin is None else float(start_margin)
         self.alive_bonus = _positive("alive_bonus", alive_bonus, "10.0, the evaluator's FALL_COST_RATE")
         self.reward_scale = _positive("reward_scale", reward_scale, "10.0")
         refs: dict[str, Any] = {}
@@ -145,7 +165,29 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsArray, dict[str, Any]]:
         super().reset(seed=seed)
-        return self._inner.reset(seed=seed, options=options)
+        obs, info = self._inner.reset(seed=seed, options=options)
+        if self.start_margin is None:
+            return obs, info
+        for _ in range(MAX_REDRAWS):
+            if abs(float(info["state"][2])) < self.start_margin * self._tilt_limit():
+                return obs, info
+            obs, info = self._inner.reset(options=options)  # the streams go on: a fresh draw
+        raise RuntimeError(
+            f"start_margin={self.start_margin}: {MAX_REDRAWS} draws in a row started beyond recovery; "
+            "raise start_margin, lower the training tilts or the rider masses"
+        )
+
+    def _base(self) -> SegwayEnv:
+        """The ``Segway-v0`` env that runs the current episode."""
+        base = self._inner.env
+        return base.active if isinstance(base, FamilyEnv) else base
+
+    def _tilt_limit(self) -> float:
+        """θ_lim of the current episode: its rider mass and its force (``force_limit`` if smaller)."""
+        base = self._base()
+        limit = base.config.force_limit
+        force = base.config.max_force if limit is None else min(limit, base.config.max_force)
+        return base.params.with_rider_mass(base.rider_mass).tilt_limit(force)
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsArray, float, bool, bool, dict[str, Any]]:
         obs, minus_cost_dt, terminated, truncated, info = self._inner.step(action)
@@ -157,8 +199,7 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
 
     def render(self) -> Any:
         """The frame of the ``Segway-v0`` env that runs the episode (``render_mode`` as there)."""
-        base = self._inner.env
-        return (base.active if isinstance(base, FamilyEnv) else base).render()
+        return self._base().render()
 
     def close(self) -> None:
         self._inner.close()

@@ -153,3 +153,27 @@ def test_the_exp_reward_is_validated() -> None:
         gym.make("SegwayTrain-v0", reward="quadratic")
     with pytest.raises(ValueError, match="reward='exp' takes no alive_bonus"):
         gym.make("SegwayTrain-v0", reward="exp", reward_scale=1.0)
+
+
+def test_start_margin_draws_only_recoverable_starts() -> None:
+    """Every episode starts inside f · θ_lim of its own rider mass and force; the draws replay under a seed."""
+    env = gym.make("SegwayTrain-v0", start_margin=0.9, disable_env_checker=True)
+    free = gym.make("SegwayTrain-v0", disable_env_checker=True)
+    task = env.unwrapped
+    ratios, doomed = [], 0
+    for i in range(300):
+        _, info = env.reset(seed=2_000_000 + i)
+        ratios.append(abs(float(info["state"][2])) / task._tilt_limit())  # type: ignore[attr-defined]
+        _, free_info = free.reset(seed=2_000_000 + i)
+        doomed += abs(float(free_info["state"][2])) >= 0.9 * free.unwrapped._tilt_limit()  # type: ignore[attr-defined]
+    assert max(ratios) < 0.9
+    assert doomed > 0  # without the margin some draws do start beyond it, so the test could fail
+    again = [env.reset(seed=2_000_000 + i)[1]["state"][2] for i in range(20)]
+    first = [gym.make("SegwayTrain-v0", start_margin=0.9).reset(seed=2_000_000 + i)[1]["state"][2] for i in range(20)]
+    assert again == first
+
+
+@pytest.mark.parametrize("margin", [0.0, 1.5, float("nan"), True])
+def test_start_margin_is_validated(margin: Any) -> None:
+    with pytest.raises(ValueError, match="start_margin must be a fraction"):
+        gym.make("SegwayTrain-v0", start_margin=margin)
