@@ -56,6 +56,7 @@ Version History
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Literal
 
@@ -86,6 +87,15 @@ def _positive(name: str, value: Any, example: str) -> float:
     return float(value)
 
 
+def _references_from(fields: dict[str, Any]) -> TrainingReferences:
+    """:class:`TrainingReferences` from a dict of some of its fields (lists become tuples)."""
+    known = {f.name for f in dataclasses.fields(TrainingReferences)}
+    unknown = sorted(set(fields) - known)
+    if unknown:
+        raise ValueError(f"training_references: unknown fields {unknown}; the fields are {sorted(known)}")
+    return TrainingReferences(**{k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()})
+
+
 class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
     """The training task (module docstring) over a ``Segway-v1`` env.
 
@@ -101,8 +111,9 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         Multiplies the per-s reward ``b − c`` (default :data:`TRAIN_REWARD_SCALE`).
     randomise : bool
         One of the board's disturbance families per episode (default ``True``).
-    training_references : TrainingReferences or None
-        Per-episode references (default :class:`TrainingReferences` ``()``).
+    training_references : TrainingReferences, dict or None
+        Per-episode references (default :class:`TrainingReferences` ``()``); a dict gives some of
+        its fields (``{"tilt_probability": 0.3}``, as a YAML recipe writes it), the rest default.
     start_margin : float in (0, 1] or None
         Redraw an episode whose ``|θ₀| ≥ start_margin · θ_lim`` (module docstring); ``None`` keeps all.
     **v0_kwargs
@@ -120,7 +131,7 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         alive_bonus: float = ALIVE_BONUS,
         reward_scale: float = TRAIN_REWARD_SCALE,
         randomise: bool = True,
-        training_references: TrainingReferences | None = None,
+        training_references: TrainingReferences | dict[str, Any] | None = None,
         start_margin: float | None = None,
         **v0_kwargs: Any,
     ) -> None:
@@ -139,6 +150,8 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         self.start_margin = None if start_margin is None else float(start_margin)
         self.alive_bonus = _positive("alive_bonus", alive_bonus, "10.0, the evaluator's FALL_COST_RATE")
         self.reward_scale = _positive("reward_scale", reward_scale, "10.0")
+        if isinstance(training_references, dict):
+            training_references = _references_from(training_references)
         refs: dict[str, Any] = {}
         if "reference" not in v0_kwargs:
             refs["training_references"] = training_references or TrainingReferences()

@@ -177,3 +177,12 @@ def test_start_margin_draws_only_recoverable_starts() -> None:
 def test_start_margin_is_validated(margin: Any) -> None:
     with pytest.raises(ValueError, match="start_margin must be a fraction"):
         gym.make("SegwayTrain-v0", start_margin=margin)
+
+
+def test_training_references_from_a_dict() -> None:
+    """A YAML recipe's dict of some TrainingReferences fields; unknown fields are named."""
+    env = gym.make("SegwayTrain-v0", training_references={"tilt_probability": 1.0, "tilt": [0.2, 0.25]})
+    tilts = [abs(env.reset(seed=2_100_000 + i)[1]["state"][2]) for i in range(20)]
+    assert min(tilts) >= 0.2 and max(tilts) <= 0.25
+    with pytest.raises(ValueError, match=r"unknown fields \['tilt_prob'\]"):
+        gym.make("SegwayTrain-v0", training_references={"tilt_prob": 0.3})
