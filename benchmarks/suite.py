@@ -244,23 +244,25 @@ def _sync_vector_runner(num_envs: int, steps: int, seed: int) -> Callable[[], fl
 
 def _kernel_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
     """Row-steps/s of the compiled step alone (one thread, no env around it): the physics' share."""
-    from segway_env import kernel
-    from segway_env.layout import OUTPUTS
+    from segway_env import kernel_rows
+    from segway_env.layout import ROW_INFO
     from segway_env.vector import SegwayVectorEnv
 
     env = SegwayVectorEnv(num_envs, reference="step")
     env.reset(seed=seed)
-    t = env._tables  # the env's own arrays, so the kernel sees exactly what a step gives it
-    k, out, obs = env._k.copy(), np.empty((len(OUTPUTS), num_envs)), env._obs.copy()
-    args = (np.zeros(num_envs), env._all, env._states.copy(), env._masses, np.zeros(num_envs), k, env._r_now.copy(),
+    t, n = env._tables, num_envs  # the env's own arrays, so the kernel sees exactly what a step gives it
+    k, out, obs, state_out = env._k.copy(), np.empty((len(ROW_INFO), n)), env._obs.copy(), np.empty((n, 4))
+    flags = np.empty((3, n), dtype=np.bool_)
+    args = (np.zeros(n), env._all, env._states.copy(), env._masses, np.zeros(n), k, env._r_now.copy(),
             env._rd_now.copy(), env._delay, 0, t.times, env._ref_index, t.r, t.rd, env._mixtures, env._counts,
-            env._no_noise, env.config.noise_std, env._obs_high, env._c, out, obs)  # fmt: skip
+            env._no_noise, env.config.noise_std, env._obs_high, env._c, 1000, out, obs, state_out, np.empty(n),
+            flags[0], flags[1], flags[2], env._no_rows, env._no_u, env._d, env._no_noise, env._mass_stepped.copy())  # fmt: skip
 
     def run() -> float:
         start = time.perf_counter()
         for _ in range(steps):
             k[:] = 0
-            kernel.step_rows_serial(*args)
+            kernel_rows.step_rows_serial(*args)
         return num_envs * steps / (time.perf_counter() - start)
 
     run()

@@ -29,8 +29,6 @@ from segway_env.references import (
     MixtureReference,
     Reference,
     make_reference,
-    mixture_columns,
-    mixtures_from_uniform,
     sample_mixtures,
 )
 
@@ -128,8 +126,6 @@ def draw_starts(config: EnvConfig, rng: np.random.Generator, options: Sequence[d
     k = len(options)
     plain = not any(options)
     scale = config.initial_state_scale
-    if plain and k > 1 and isinstance(config.reference, str) and config.reference == "random":
-        return _draw_plain_random(config, rng, k)
     if plain:
         states = rng.uniform(-scale, scale, size=(k, 4))
     else:
@@ -202,36 +198,6 @@ def _row_references(
             counts[j] = len(spec.starts)
             references[j] = None
     return mixtures, counts, references
-
-
-def _draw_plain_random(config: EnvConfig, rng: np.random.Generator, k: int) -> Starts:
-    """:func:`draw_starts` of ``k > 1`` rows without options and with random references, from one draw.
-
-    The states ``(k, 4)``, the masses ``(k,)`` (with a mass range) and the five mixture blocks
-    ``(5, k, S)`` are consecutive numbers of one ``Generator.random`` call, transformed with
-    ``Generator.uniform``'s arithmetic: the same numbers as the separate calls of the general
-    path, at one call instead of seven.
-    """
-    scale, mass_range = config.initial_state_scale, config.mass_range
-    cols = mixture_columns(config.horizon)
-    n_mass = k if mass_range is not None else 0
-    u = rng.random(4 * k + n_mass + 5 * k * cols)
-    states = -scale + (scale - -scale) * u[: 4 * k].reshape(k, 4)
-    if mass_range is None:
-        masses = np.full(k, config.params.m)
-    else:
-        masses = mass_range.low + (mass_range.high - mass_range.low) * u[4 * k : 4 * k + k]
-    if config.mass_step is not None and np.any(masses + config.mass_step.delta <= 0):
-        raise ValueError(
-            f"mass_step.delta={config.mass_step.delta} kg would make the rider mass "
-            f"{masses.min() + config.mass_step.delta} kg <= 0; use a smaller cargo change or a heavier rider_mass_range"
-        )
-    mixtures, counts = mixtures_from_uniform(u[4 * k + n_mass :].reshape(5, k, cols), horizon=config.horizon)
-    if config.pushes is None:
-        schedules = [_NO_PUSHES] * k
-    else:
-        schedules = [PushSchedule(config.pushes, rng) for _ in range(k)]
-    return Starts(states, masses, mixtures, counts, [None] * k, schedules)
 
 
 _NO_PUSHES = PushSchedule(None, np.random.default_rng(0))

@@ -81,21 +81,19 @@ from segway_env.rules import applied_force, delayed, fallen
 from segway_env.trig import sincos
 
 __all__ = [
-    "CHUNK_ROWS",
+    "FORMULA_MODULES",
     "compile_seconds",
-    "install_rows",
     "mixture_table",
     "observe_single",
     "period",
+    "refresh_cache",
     "rk4_row",
-    "step_rows",
-    "step_rows_serial",
     "step_single",
     "warm_up",
 ]
 
 #: The formulas' modules: the compiled code depends on them (and on this file).
-_FORMULA_MODULES = (trig, dynamics, cost, rules, references, layout)
+FORMULA_MODULES = (trig, dynamics, cost, rules, references, layout)
 for _formula in (sincos, _accelerations, rk4_stages, cost_rates, period_reward, applied_force, delayed, fallen):
     register_jitable(inline="always", error_model="numpy")(_formula)
 register_jitable(inline="always", error_model="numpy")(mixture_value)
@@ -103,10 +101,6 @@ register_jitable(inline="always", error_model="numpy")(mixture_value)
 # Division by zero gives inf/NaN as in numpy (no Python exception path, which keeps loops vectorisable).
 _inline = numba.njit(inline="always", error_model="numpy")
 _compiled = numba.njit(cache=True, error_model="numpy")
-
-#: Rows per chunk of the vector kernels (the unit of work of a thread; its scratch stays in cache).
-CHUNK_ROWS = 512
-
 
 #: The constants inside a kernel, by name (numba compiles named tuples).
 Constants = namedtuple(
@@ -286,186 +280,28 @@ def _reference(
     return mixture_value(mixtures[i, 1, seg], mixtures[i, 2, seg], mixtures[i, 3, seg], t - mixtures[i, 0, seg])
 
 
-@_compiled
-def install_rows(
-    rows: Any, states0: Any, masses0: Any, mix0: Any, counts0: Any, index: Any, states: Any, masses: Any, k: Any,
-    mass_stepped: Any, delay: Any, mixtures: Any, counts: Any, ref_index: Any, times: Any, tables_r: Any,
-    tables_rd: Any, r_now: Any, rd_now: Any, noise: Any, std: Any, high: Any, obs: Any, c: Any, out: Any,
-) -> None:  # fmt: skip
-    """Install new episodes on ``rows`` of the vector env's arrays (the arguments of :func:`step_rows`).
-
-    Row ``i = rows[j]`` gets the state ``states0[j]``, the rider mass ``masses0[j]``, step 0, an
-    empty delay line, the mixture ``mix0[j]`` (``counts0[j]`` segments) or the reference table
-    ``index[j] >= 0``, its reference at ``t = 0``, its observation with noise ``noise[j]``, and in
-    ``out`` the cost terms of that state at action 0 (the other outputs 0).
-    """
-    kc = _constants(c)
-    for j in range(rows.shape[0]):
-        i = rows[j]
-        for q in range(4):
-            states[q, i] = states0[j, q]
-        masses[i], k[i], mass_stepped[i] = masses0[j], 0, False
-        for q in range(delay.shape[1]):
-            delay[i, q] = 0.0
-        for q in range(mix0.shape[1]):
-            for col in range(mix0.shape[2]):
-                mixtures[i, q, col] = mix0[j, q, col]
-        counts[i], ref_index[i] = counts0[j], index[j]
-        r, rd = _reference(i, times[0], 0, ref_index, tables_r, tables_rd, mixtures, counts)
-        r_now[i], rd_now[i] = r, rd
-        x, v, th, w = states[0, i], states[1, i], states[2, i], states[3, i]
-        _write_obs(x, v, th, w, noise, j, std, r, rd, high, obs, i)
-        rates = cost_rates(x, v, th, w, r, rd, 0.0, kc.weights)
-        for q in range(N_COST):
-            out[q, i] = rates[q]
-        for q in range(N_COST, out.shape[0]):
-            out[q, i] = 0.0
-
-
-@_inline
-def _rk4_pass(
-    k: Any, substeps: int, force: Any, active: Any, X: Any, V: Any, T: Any, W: Any, masses: Any, push: Any
-) -> None:
-    """:func:`rk4_row` on the active rows of one chunk, in place: 1-D views of one length (the states' rows
-    ``X, V, T, W``); no branch and no call, so the compiler vectorises it.
-
-    ``substeps`` is passed apart so that a caller's constant 1 makes the RK4 loop straight-line code.
-    """
-    for j in range(X.shape[0]):
-        x, v, th, w = X[j], V[j], T[j], W[j]
-        x1, v1, th1, w1 = rk4_row(x, v, th, w, force[j], push[j], masses[j], k, substeps)
-        go = active[j]
-        X[j] = x1 if go else x
-        V[j] = v1 if go else v
-        T[j] = th1 if go else th
-        W[j] = w1 if go else w
-
-
-@_inline
-def _physics(
-    lo: int, hi: int, k: Any, force: Any, active: Any, states: Any, masses: Any, push: Any, r_now: Any,
-    rd_now: Any, out: Any,
-) -> None:  # fmt: skip
-    """:func:`period` of rows ``lo:hi`` in three passes: the cost at the start, RK4, then the fall and the reward.
-
-    The same formulas in the same order as :func:`period`, so the same bits; the RK4 pass alone is
-    vectorised. Inactive rows keep their state (their outputs are not read).
-    """
-    for i in range(lo, hi):
-        f = force[i - lo]
-        rates = cost_rates(
-            states[0, i], states[1, i], states[2, i], states[3, i], r_now[i], rd_now[i], f / k.max_force, k.weights
-        )
-        for j in range(N_COST):
-            out[j, i] = rates[j]
-        out[FORCE, i] = f
-        out[PUSH, i] = push[i]
-    go, pushes, masses_lo = active[lo:hi], push[lo:hi], masses[lo:hi]
-    X, V, T, W = states[0, lo:hi], states[1, lo:hi], states[2, lo:hi], states[3, lo:hi]
-    if k.substeps == 1:
-        _rk4_pass(k, 1, force, go, X, V, T, W, masses_lo, pushes)
-    else:
-        _rk4_pass(k, k.substeps, force, go, X, V, T, W, masses_lo, pushes)
-    for i in range(lo, hi):
-        x1, v1, th1, w1 = states[0, i], states[1, i], states[2, i], states[3, i]
-        fell = fallen(x1, v1, th1, w1, k.fall_angle, k.track_limit)
-        rates = to_fixed_tuple(out[:N_COST, i], N_COST)  # type: ignore[call-arg]
-        out[REWARD, i] = period_reward(rates, k.dt, fell, k.fall_penalty)
-        out[FELL, i] = 1.0 if fell else 0.0
-        if not ((x1 - x1 == 0.0) and (v1 - v1 == 0.0) and (th1 - th1 == 0.0) and (w1 - w1 == 0.0)):
-            states[0, i], states[1, i], states[2, i], states[3, i] = _finite(x1), _finite(v1), _finite(th1), _finite(w1)
-
-
-@_compiled
-def _step_chunk(
-    lo: int, hi: int, actions: Any, active: Any, states: Any, masses: Any, push: Any, k: Any, r_now: Any,
-    rd_now: Any, delay: Any, delay_pos: int, times: Any, ref_index: Any, tables_r: Any, tables_rd: Any,
-    mixtures: Any, counts: Any, noise: Any, std: Any, high: Any, c: Any, out: Any, obs: Any,
-) -> None:  # fmt: skip
-    """Rows ``lo:hi`` of :func:`step_rows`: the force pass, the physics pass, the reference and observation pass."""
-    kc = _constants(c)
-    force = np.empty(hi - lo)
-    for i in range(lo, hi):
-        f = applied_force(actions[i], kc.max_force, kc.force_limit)
-        if delay.shape[1] > 0 and active[i]:
-            f = delayed(delay[i], delay_pos, f)
-        force[i - lo] = f
-    _physics(lo, hi, kc, force, active, states, masses, push, r_now, rd_now, out)
-    for i in range(lo, hi):
-        if active[i]:
-            ki = k[i] + 1
-            k[i] = ki
-            r_now[i], rd_now[i] = _reference(i, times[ki], ki, ref_index, tables_r, tables_rd, mixtures, counts)
-            _write_obs(
-                states[0, i], states[1, i], states[2, i], states[3, i], noise, i, std, r_now[i], rd_now[i], high,
-                obs, i,
-            )  # fmt: skip
-
-
-def _step_rows(
-    actions: Any, active: Any, states: Any, masses: Any, push: Any, k: Any, r_now: Any, rd_now: Any,
-    delay: Any, delay_pos: int, times: Any, ref_index: Any, tables_r: Any, tables_rd: Any, mixtures: Any,
-    counts: Any, noise: Any, std: Any, high: Any, c: Any, out: Any, obs: Any,
-) -> None:  # fmt: skip
-    """One period of every active row, in place (the vector env's step).
-
-    Per row ``i``: the action is clipped, saturated and, with ``delay`` of shape ``(n, D)``,
-    exchanged for the force of ``D`` periods ago; :func:`period` from ``states[:, i]`` (shape
-    ``(4, n)``) with the reference ``r_now, rd_now``; ``out[:, i]`` gets the row's
-    :data:`~segway_env.layout.OUTPUTS`; ``k[i]`` advances and ``r_now, rd_now`` become the
-    reference at ``times[k[i]]`` (a table row ``ref_index[i] >= 0`` of ``tables_*``, or the
-    mixture ``mixtures[i]``); ``obs[i]`` the float32 observation with noise ``noise[i]``. Inactive
-    rows (being reset) keep their state, step index, delay line, reference and observation.
-
-    Compiled twice (:func:`step_rows` over numba's threads, :func:`step_rows_serial` on the
-    calling thread); both run chunks of :data:`CHUNK_ROWS` rows through one compiled chunk
-    function, so each row's arithmetic is the same either way.
-    """
-    n = states.shape[1]
-    chunks = (n + CHUNK_ROWS - 1) // CHUNK_ROWS
-    for chunk in numba.prange(chunks):
-        lo = chunk * CHUNK_ROWS
-        _step_chunk(
-            lo, min(n, lo + CHUNK_ROWS), actions, active, states, masses, push, k, r_now, rd_now, delay, delay_pos,
-            times, ref_index, tables_r, tables_rd, mixtures, counts, noise, std, high, c, out, obs,
-        )  # fmt: skip
-
-
-step_rows = numba.njit(cache=True, parallel=True, error_model="numpy")(_step_rows)
-step_rows_serial = numba.njit(cache=True, error_model="numpy")(_step_rows)
-_KERNELS = (
-    _step_chunk,
-    install_rows,
-    mixture_table,
-    step_single,
-    observe_single,
-    step_rows,
-    step_rows_serial,
-)
-
-
-def _refresh_cache() -> None:
-    """Drop the kernels' on-disk cache if a formula's module changed since it was written.
+def refresh_cache(dispatchers: tuple[Any, ...], modules: tuple[Any, ...], name: str) -> None:
+    """Drop the on-disk cache of ``dispatchers`` if one of ``modules`` changed since it was written.
 
     numba invalidates a cached function when its own file changes, not when a function it
     compiled in from another module does; a digest of those modules' sources, kept beside the
-    cache, closes that gap.
+    cache as ``<name>.sha256``, closes that gap.
     """
-    digest = hashlib.sha256(b"".join(Path(m.__file__ or "").read_bytes() for m in _FORMULA_MODULES)).hexdigest()
+    digest = hashlib.sha256(b"".join(Path(m.__file__ or "").read_bytes() for m in modules)).hexdigest()
     try:
-        locator = step_rows._cache._cache_path  # type: ignore[attr-defined]
-        stamp = Path(locator) / "segway_env_formulas.sha256"
+        locator = dispatchers[0]._cache._cache_path
+        stamp = Path(locator) / f"{name}.sha256"
         if stamp.exists() and stamp.read_text(encoding="utf-8") == digest:
             return
-        for dispatcher in _KERNELS:
-            dispatcher._cache.flush()  # type: ignore[union-attr]
+        for dispatcher in dispatchers:
+            dispatcher._cache.flush()
         stamp.parent.mkdir(parents=True, exist_ok=True)
         stamp.write_text(digest, encoding="utf-8")
     except (AttributeError, OSError):  # pragma: no cover - another numba, or a read-only cache
         return
 
 
-_refresh_cache()
+refresh_cache((mixture_table, step_single, observe_single), FORMULA_MODULES, "segway_env_formulas")
 
 #: Seconds :func:`warm_up` took in this process: compiling, or loading the on-disk cache.
 compile_seconds: float | None = None
@@ -476,6 +312,7 @@ def warm_up() -> float:
     global compile_seconds
     if compile_seconds is not None:
         return compile_seconds
+    from segway_env import kernel_rows
     from segway_env.config import EnvConfig
 
     start = time.perf_counter()
@@ -487,17 +324,7 @@ def warm_up() -> float:
         0.0, states[:, 0].copy(), 0.0, 0.0, 0.0, 0.0, 0.0, 100.0, c, np.zeros(0), 0, z[0], std, high, out[:, 0], obs[0]
     )
     observe_single(np.zeros(4), z[0], std, 0.0, 0.0, high, obs[0])
-    one, mix, zero = np.zeros(1, dtype=np.int64), np.zeros((1, 4, 1)), np.zeros(1)
-    mixture_table(np.zeros(2), mix[0], 1)
-    install_rows(
-        one, np.zeros((1, 4)), np.ones(1), mix, one + 1, one - 1, states, np.ones(1), one.copy(), np.zeros(1, np.bool_),
-        np.zeros((1, 0)), mix.copy(), one + 1, one - 1, np.zeros(2), np.zeros((1, 2)), np.zeros((1, 2)), zero, zero,
-        z, std, high, obs, c, out,
-    )  # fmt: skip
-    for rows_kernel in (step_rows, step_rows_serial):
-        rows_kernel(
-            zero, np.ones(1, dtype=np.bool_), states, np.ones(1), zero, one, zero, zero, np.zeros((1, 0)), 0,
-            np.zeros(2), one, np.zeros((1, 2)), np.zeros((1, 2)), mix, one + 1, z, std, high, c, out, obs,
-        )  # fmt: skip
+    mixture_table(np.zeros(2), np.zeros((4, 1)), 1)
+    kernel_rows.warm_up()
     compile_seconds = time.perf_counter() - start
     return compile_seconds

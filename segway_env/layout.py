@@ -10,6 +10,10 @@ gets its constant (its weight) and its output column without an edit here.
   is per row, and the cost weights).
 - :data:`OUTPUTS`: what one period of a row reports: its cost-rate terms, the reward, 1.0 for a
   fall (else 0.0), the applied force (N) and the push (N).
+- :data:`ROW_INFO`: the vector env's per-step block, :data:`OUTPUTS` followed by the row's time,
+  rider mass and reference (its ``info`` entries are rows of one fresh block per step).
+- :data:`STARTS`: the vector built by :func:`start_constants`, how the vector kernel turns uniform
+  numbers into episode starts (state scale, mass range, the random references' distribution).
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from numpy.typing import NDArray
 
 from segway_env.config import EnvConfig
 from segway_env.cost import COST_TERMS
+from segway_env.references import MixtureDistribution, mixture_columns
 
 __all__ = [
     "CONSTANTS",
@@ -37,13 +42,20 @@ __all__ = [
     "N_COST",
     "OUTPUTS",
     "PUSH",
+    "REFERENCE",
+    "REFERENCE_RATE",
     "REWARD",
+    "RIDER_MASS",
+    "ROW_INFO",
+    "STARTS",
     "SUBSTEPS",
+    "TIME",
     "TRACK_LIMIT",
     "WEIGHTS",
     "B",
     "G",
     "constants",
+    "start_constants",
 ]
 
 #: Slots of the constant vector, in order (``weight_<term>`` for each cost term).
@@ -86,6 +98,21 @@ FELL = OUTPUTS.index("fell")
 FORCE = OUTPUTS.index("force")
 PUSH = OUTPUTS.index("push")
 
+#: The vector env's per-step block: the outputs, then the row's ``info`` entries of these names.
+ROW_INFO: tuple[str, ...] = (*OUTPUTS, "time", "rider_mass", "reference", "reference_rate")
+TIME = ROW_INFO.index("time")
+RIDER_MASS = ROW_INFO.index("rider_mass")
+REFERENCE = ROW_INFO.index("reference")
+REFERENCE_RATE = ROW_INFO.index("reference_rate")
+
+#: Slots of the episode-start vector (:func:`start_constants`), in order: the state's half-width,
+#: whether masses are drawn (1.0) and their range, the reference horizon and
+#: :class:`~segway_env.references.MixtureDistribution`'s numbers, the mixture columns.
+STARTS: tuple[str, ...] = (
+    "state_scale", "mass_drawn", "mass_low", "mass_high", "horizon", "max_level", "max_amplitude",
+    "omega_low", "omega_high", "segment_low", "segment_high", "sine_probability", "columns",
+)  # fmt: skip
+
 
 def constants(config: EnvConfig) -> NDArray[np.float64]:
     """The constant vector of :data:`CONSTANTS` for ``config`` (float64; no saturation is ``inf``)."""
@@ -106,3 +133,14 @@ def constants(config: EnvConfig) -> NDArray[np.float64]:
     }
     values.update({f"weight_{term}": getattr(config.weights, term) for term in COST_TERMS})
     return np.array([values[name] for name in CONSTANTS], dtype=np.float64)
+
+
+def start_constants(config: EnvConfig) -> NDArray[np.float64]:
+    """The episode-start vector of :data:`STARTS` for ``config`` (random references of the default distribution)."""
+    mass_range, distribution = config.mass_range, MixtureDistribution()
+    low, high = (mass_range.low, mass_range.high) if mass_range is not None else (config.params.m, config.params.m)
+    values = (
+        config.initial_state_scale, 0.0 if mass_range is None else 1.0, low, high, config.horizon,
+        *distribution.floats(), mixture_columns(config.horizon, distribution.segment_range),
+    )  # fmt: skip
+    return np.array(values, dtype=np.float64)

@@ -19,6 +19,7 @@ from segway_env.trig import sincos
 
 __all__ = [
     "REFERENCE_NAMES",
+    "MixtureDistribution",
     "MixtureReference",
     "Reference",
     "SineReference",
@@ -26,6 +27,7 @@ __all__ = [
     "StepReference",
     "make_reference",
     "mixture_columns",
+    "mixture_row",
     "mixture_value",
     "mixtures_from_uniform",
     "sample_mixtures",
@@ -149,8 +151,7 @@ class MixtureReference:
     def sample(cls, rng: np.random.Generator, horizon: float = 10.0, **distribution: Any) -> MixtureReference:
         """Draw a mixture over ``[0, horizon]`` s from ``rng``: :func:`sample_mixtures` with ``k = 1``.
 
-        ``distribution``: the keywords of :func:`sample_mixtures` (``max_level``, ``max_amplitude``,
-        ``omega_range``, ``segment_range``, ``sine_probability``).
+        ``distribution``: the fields of :class:`MixtureDistribution`.
         """
         mix, counts = sample_mixtures(rng, 1, horizon, **distribution)
         return cls.from_array(mix[0], int(counts[0]))
@@ -185,21 +186,40 @@ def mixture_value(level: Any, amplitude: Any, omega: Any, tau: Any) -> tuple[Any
     return level + amplitude * sin, amplitude * omega * cos
 
 
-def sample_mixtures(
-    rng: np.random.Generator,
-    k: int,
-    horizon: float = 10.0,
-    max_level: float = 1.5,
-    max_amplitude: float = 0.75,
-    omega_range: tuple[float, float] = (0.2, 2.0),
-    segment_range: tuple[float, float] = (2.0, 5.0),
-    sine_probability: float = 0.5,
-) -> tuple[FloatArray, NDArray[np.int64]]:
-    """Draw ``k`` mixtures in one batch from ``rng``: every draw comes from ``rng``.
+@dataclass(frozen=True)
+class MixtureDistribution:
+    """How a random reference (:class:`MixtureReference`) is drawn.
 
     Levels are uniform in ±``max_level`` m; a segment is a sinusoid with probability
     ``sine_probability``, with amplitude uniform in ``[0, max_amplitude]`` m and ``omega``
     uniform in ``omega_range`` rad/s; segment lengths are uniform in ``segment_range`` s.
+    """
+
+    max_level: float = 1.5
+    max_amplitude: float = 0.75
+    omega_range: tuple[float, float] = (0.2, 2.0)
+    segment_range: tuple[float, float] = (2.0, 5.0)
+    sine_probability: float = 0.5
+
+    def __post_init__(self) -> None:
+        lo, hi = self.segment_range
+        if not 0 < lo <= hi:
+            raise ValueError(f"segment_range must satisfy 0 < low <= high, got {self.segment_range}")
+
+    def floats(self) -> tuple[float, float, float, float, float, float, float]:
+        """The arguments of :func:`mixture_row` after ``horizon``, in its order."""
+        (omega_low, omega_high), (segment_low, segment_high) = self.omega_range, self.segment_range
+        return (
+            self.max_level, self.max_amplitude, omega_low, omega_high, segment_low, segment_high, self.sine_probability
+        )  # fmt: skip
+
+
+def sample_mixtures(
+    rng: np.random.Generator, k: int, horizon: float = 10.0, **distribution: Any
+) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Draw ``k`` mixtures in one batch from ``rng``: every draw comes from ``rng``.
+
+    ``distribution``: the fields of :class:`MixtureDistribution` (its defaults otherwise).
 
     Returns ``mix`` of shape ``(k, 4, S)`` (rows ``starts, levels, amplitudes, omegas``, with
     ``S = ceil(horizon / segment_range[0])`` columns, enough for any draw) and ``counts`` (k,):
@@ -209,24 +229,23 @@ def sample_mixtures(
     each as one ``(k, S)`` array (one call per quantity instead of five per segment and row).
     """
     _positive("horizon", horizon)
-    lo, hi = segment_range
-    if not 0 < lo <= hi:
-        raise ValueError(f"segment_range must satisfy 0 < low <= high, got {segment_range}")
-    cols = mixture_columns(horizon, segment_range)
+    d = MixtureDistribution(**distribution)
+    lo, hi = d.segment_range
+    cols = mixture_columns(horizon, d.segment_range)
     if k == 1:
         one = np.zeros((1, 4, cols + 1))  # one spare column against rounding of the accumulated starts
         j, start = 0, 0.0
         while True:
-            one[0, :, j] = start, float(rng.uniform(-max_level, max_level)), 0.0, 0.0
-            if rng.random() < sine_probability:
-                one[0, 2, j] = float(rng.uniform(0.0, max_amplitude))
-            one[0, 3, j] = float(rng.uniform(*omega_range))
+            one[0, :, j] = start, float(rng.uniform(-d.max_level, d.max_level)), 0.0, 0.0
+            if rng.random() < d.sine_probability:
+                one[0, 2, j] = float(rng.uniform(0.0, d.max_amplitude))
+            one[0, 3, j] = float(rng.uniform(*d.omega_range))
             start = start + float(rng.uniform(lo, hi))
             if start >= horizon:
                 return one, np.array([j + 1], dtype=np.int64)
             j += 1
     u = rng.random(size=(5, k, cols))  # one call for the five blocks: see mixtures_from_uniform
-    return mixtures_from_uniform(u, horizon, max_level, max_amplitude, omega_range, segment_range, sine_probability)
+    return mixtures_from_uniform(u, horizon, **distribution)
 
 
 def mixture_columns(horizon: float, segment_range: tuple[float, float] = (2.0, 5.0)) -> int:
@@ -234,32 +253,50 @@ def mixture_columns(horizon: float, segment_range: tuple[float, float] = (2.0, 5
     return max(1, math.ceil(horizon / segment_range[0]))
 
 
+def mixture_row(
+    u: Any, base: int, stride: int, cols: int, horizon: float, max_level: float, max_amplitude: float,
+    omega_low: float, omega_high: float, segment_low: float, segment_high: float, sine_probability: float,
+    mix: Any, i: int,
+) -> int:  # fmt: skip
+    """Write one mixture of a batch into ``mix[i]`` (4, >= cols) from uniform numbers; return its segment count.
+
+    ``u[base + b * stride + c]`` is column ``c`` of block ``b``: levels, coin flips, amplitudes,
+    omegas, lengths (:class:`MixtureDistribution`'s ranges, ``low + (high - low) * u`` being
+    ``Generator.uniform``'s own arithmetic). Starts accumulate the lengths from 0; the count is the
+    number of starts before ``horizon``. Plain loops and arithmetic: the compiled kernel installs
+    episode starts with this very function.
+    """
+    start = 0.0
+    count = 0
+    for c in range(cols):
+        mix[i, 0, c] = start
+        mix[i, 1, c] = -max_level + (max_level - -max_level) * u[base + c]
+        sine = u[base + stride + c] < sine_probability
+        mix[i, 2, c] = 0.0 + (max_amplitude - 0.0) * u[base + 2 * stride + c] if sine else 0.0
+        mix[i, 3, c] = omega_low + (omega_high - omega_low) * u[base + 3 * stride + c]
+        if start < horizon:
+            count += 1
+        start = start + (segment_low + (segment_high - segment_low) * u[base + 4 * stride + c])
+    return count
+
+
 def mixtures_from_uniform(
-    u: FloatArray,
-    horizon: float = 10.0,
-    max_level: float = 1.5,
-    max_amplitude: float = 0.75,
-    omega_range: tuple[float, float] = (0.2, 2.0),
-    segment_range: tuple[float, float] = (2.0, 5.0),
-    sine_probability: float = 0.5,
+    u: FloatArray, horizon: float = 10.0, **distribution: Any
 ) -> tuple[FloatArray, NDArray[np.int64]]:
     """The batch of :func:`sample_mixtures` (``k > 1``) from its uniform numbers ``u`` of shape ``(5, k, S)``.
 
     ``u`` holds the blocks of levels, coin flips, amplitudes, omegas and lengths, as
-    ``Generator.random`` draws them; ``low + (high - low) * u`` is ``Generator.uniform``'s own
-    arithmetic, so the result is that of five ``uniform`` / ``random`` calls of shape ``(k, S)``.
+    ``Generator.random`` draws them; each row is :func:`mixture_row` (compiled), so the result is
+    that of five ``uniform`` / ``random`` calls of shape ``(k, S)``.
     """
-    lo, hi = segment_range
+    from segway_env.kernel_rows import fill_mixtures  # compiled; the kernel imports this module
+
     _, k, cols = u.shape
     mix = np.empty((k, 4, cols))
-    mix[:, 1] = -max_level + (max_level - -max_level) * u[0]
-    is_sine = u[1] < sine_probability
-    mix[:, 2] = np.where(is_sine, 0.0 + (max_amplitude - 0.0) * u[2], 0.0)
-    mix[:, 3] = omega_range[0] + (omega_range[1] - omega_range[0]) * u[3]
-    lengths = lo + (hi - lo) * u[4]
-    mix[:, 0, 0] = 0.0
-    mix[:, 0, 1:] = np.cumsum(lengths[:, :-1], axis=1)
-    counts = np.count_nonzero(mix[:, 0] < horizon, axis=1).astype(np.int64)
+    counts = np.empty(k, dtype=np.int64)
+    fill_mixtures(
+        np.ascontiguousarray(u).reshape(-1), horizon, *MixtureDistribution(**distribution).floats(), mix, counts
+    )
     return mix, counts
 
 

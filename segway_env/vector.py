@@ -50,12 +50,23 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from segway_env import kernel
+from segway_env import kernel, kernel_rows
 from segway_env.config import ConfigView, EnvConfig
 from segway_env.cost import COST_TERMS
 from segway_env.disturbances import PushSchedule, RandomPushes
 from segway_env.episode import ReferenceTables, Starts, check_options, draw_starts, fixed_push_table
-from segway_env.layout import FELL, FORCE, OUTPUTS, PUSH, REWARD, constants
+from segway_env.layout import (
+    FORCE,
+    PUSH,
+    REFERENCE,
+    REFERENCE_RATE,
+    RIDER_MASS,
+    ROW_INFO,
+    TIME,
+    constants,
+    start_constants,
+)
+from segway_env.references import mixture_columns
 from segway_env.threads import KernelThreads
 from segway_env.vector_info import add_final, vector_info
 
@@ -183,7 +194,20 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         self._push_force = np.zeros(n)
         self._push_until = np.full(n, -np.inf)
         self._ref_index = np.full(n, -1, dtype=np.int64)
-        self._mixtures = np.zeros((n, 4, 1))
+        self._d = start_constants(self.config)
+        # Episode starts drawn as one block of uniform numbers and installed by the step kernel (module docstring).
+        ref = self.config.reference
+        self._uniform_starts = (
+            isinstance(ref, str)
+            and ref == "random"
+            and self.mass_step is None
+            and not isinstance(self.pushes, RandomPushes)
+        )
+        cols = mixture_columns(self.horizon)
+        self._uniform_per_row = (
+            4 + (self.config.mass_range is not None) + 5 * cols
+        )  # numbers per start: state, mass, mixture
+        self._mixtures = np.zeros((n, 4, cols))
         self._counts = np.ones(n, dtype=np.int64)
         self._r_now = np.zeros(n)
         self._rd_now = np.zeros(n)
@@ -192,6 +216,10 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         self._no_noise = np.zeros((n, self._meas_dim))
         self._obs = np.zeros((n, self._meas_dim + 2), dtype=np.float32)
         self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._max_steps = self.max_episode_steps if self.max_episode_steps is not None else np.iinfo(np.int64).max
+        self._no_push = np.zeros(n)
+        self._no_rows = np.zeros(0, dtype=np.int64)
+        self._no_u = np.zeros(0)
         self._rows = np.arange(n)
         self._all = np.ones(n, dtype=np.bool_)
         self._all.setflags(write=False)  # the shared "_key" mask of info entries every row reports
@@ -274,11 +302,11 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             if seed is not None:
                 self._own[i], _ = seeding.np_random(int(seed))
                 self._owned[i] = True
-        out = np.zeros((len(OUTPUTS), self.num_envs))
-        self._start(rows, parsed, out)
+        out, state_out = np.zeros((len(ROW_INFO), self.num_envs)), np.zeros((self.num_envs, 4))
+        self._start(rows, parsed, out, state_out)
         self._started = True
         self._autoreset[rows] = False
-        return self._obs.copy(), self._info(rows, out)
+        return self._obs.copy(), self._info(rows, out, state_out)
 
     def step(self, actions: NDArray[np.float32]) -> tuple[ObsArray, FloatArray, BoolArray, BoolArray, dict[str, Any]]:
         """Step every row with ``actions`` of shape ``(num_envs, 1)`` (normalised forces, clipped to ±1)."""
@@ -292,12 +320,9 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
                 f"pass e.g. np.zeros(({n}, 1), dtype=np.float32)"
             )
         a = np.ascontiguousarray(a.reshape(n), dtype=np.float64)
-        if not np.isfinite(a).all():
-            bad = np.flatnonzero(~np.isfinite(a))
-            raise ValueError(f"actions must be finite, got non-finite values in rows {bad[:10].tolist()}")
         resetting = self._autoreset
-        any_reset = bool(resetting.any())
-        active = ~resetting if any_reset else self._all
+        rows = np.flatnonzero(resetting)
+        active = ~resetting if len(rows) else self._all
         if self.max_episode_steps is None and int(self._k.max()) + 1 >= len(self._tables.times):
             self._grow(int(self._k.max()) + 1)
         if self.mass_step is not None:
@@ -307,43 +332,43 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
                 self._mass_stepped |= steps_now
                 self._masses[steps_now] += self.mass_step.delta
         push = self._pushes(active)
-        z = self._step_noise(active, any_reset)
-        out = np.empty((len(OUTPUTS), n))
+        z = self._step_noise(active, len(rows) > 0)
+        # Rows done at the last step start now; drawn here (after the step's noise, the order of the
+        # draws) and installed by the step kernel when one block of uniform numbers serves them.
+        fused = self._uniform(rows)
+        u, reset_noise = self._draw_uniform(len(rows)) if fused else (self._no_u, self._no_noise)
+        out, state_out = np.empty((len(ROW_INFO), n)), np.empty((n, 4))
+        reward, flags, done = np.empty(n), np.empty((2, n), dtype=np.bool_), np.empty(n, dtype=np.bool_)
+        terminated, truncated = flags
         tables = self._tables
-        self._threads.run(
-            kernel.step_rows_serial, kernel.step_rows,
+        bad = self._threads.run(
+            kernel_rows.step_rows_serial, kernel_rows.step_rows,
             a, active, self._states, self._masses, push, self._k, self._r_now, self._rd_now, self._delay,
             self._delay_pos, tables.times, self._ref_index, tables.r, tables.rd, self._mixtures, self._counts, z,
-            self.config.noise_std, self._obs_high, self._c, out, self._obs,
+            self.config.noise_std, self._obs_high, self._c, self._max_steps, out, self._obs, state_out, reward,
+            terminated, truncated, done, rows if fused else self._no_rows, u, self._d, reset_noise,
+            self._mass_stepped,
         )  # fmt: skip
+        if bad >= 0:
+            raise ValueError(
+                f"actions must be finite, got non-finite values in rows {np.flatnonzero(~np.isfinite(a))[:10].tolist()}"
+            )
         if self.actuation_delay:
             self._delay_pos = (self._delay_pos + 1) % self.actuation_delay
-        reward = out[REWARD].copy()
-        terminated: BoolArray = out[FELL] != 0.0
-        if self.max_episode_steps is not None:
-            truncated = self._k >= self.max_episode_steps
-        else:
-            truncated = np.zeros(n, dtype=np.bool_)
-        if any_reset:
-            reward[resetting] = 0.0
-            terminated &= active
-            truncated &= active
-        done = terminated | truncated
-        final: dict[str, Any] | None = None
-        to_reset = resetting
+        if len(rows) and not fused:
+            self._start(rows, [{}] * len(rows), out, state_out)
+        self._autoreset = done
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             d = np.flatnonzero(done)
-            final = {"obs": self._obs[d].copy(), "info": self._info(d, out), "rows": d}
-            to_reset = done
-        if to_reset.any():
-            rr = np.flatnonzero(to_reset)
-            self._start(rr, [{}] * len(rr), out)
-        info = self._info(self._rows, out)
-        if final is not None:
-            add_final(info, final["rows"], final["obs"], final["info"], self.num_envs)
-            self._autoreset[:] = False
+            every = len(d) == n  # then info holds views of the arrays the install below rewrites
+            final_info = self._info(d, out.copy(), state_out.copy()) if every else self._info(d, out, state_out)
+            final_obs = self._obs[d].copy()
+            self._start(d, [{}] * len(d), out, state_out)
+            info = self._info(self._rows, out, state_out)
+            add_final(info, d, final_obs, final_info, n)
+            self._autoreset = np.zeros(n, dtype=np.bool_)
         else:
-            self._autoreset = done
+            info = self._info(self._rows, out, state_out)
         return self._obs.copy(), reward, terminated, truncated, info
 
     def render(self) -> tuple[NDArray[np.uint8], ...] | None:
@@ -417,26 +442,51 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             raise RuntimeError("call reset() before step()")
         return self._rng
 
-    def _start(self, rows: NDArray[np.int64], options: list[dict[str, Any]], out: FloatArray) -> None:
-        """Draw and install new episodes on ``rows``: state, reference, reset observation, cost terms in ``out``.
+    def _uniform(self, rows: NDArray[np.int64]) -> bool:
+        """Whether ``rows`` start from one block of uniform numbers of the shared generator (``kernel_rows``)."""
+        return self._uniform_starts and len(rows) > 1 and not (self._owned.any() and self._owned[rows].any())
+
+    def _draw_uniform(self, m: int) -> tuple[FloatArray, FloatArray]:
+        """The uniform numbers of ``m`` plain episode starts, then their reset noise (shared generator)."""
+        rng = self._generator()
+        u = rng.random(m * self._uniform_per_row)
+        noise = rng.normal(0.0, 1.0, size=(m, self._meas_dim)) if self._noisy else self._no_noise
+        return u, noise
+
+    def _start(
+        self, rows: NDArray[np.int64], options: list[dict[str, Any]], out: FloatArray, state_out: FloatArray
+    ) -> None:
+        """Draw and install new episodes on ``rows``: state, reference, reset observation, cost terms and
+        ``info`` columns in ``out`` and ``state_out``.
 
         Rows of the shared generator draw in one batch (starts, then their reset noise); a row with
         its own generator draws alone, as the single env does (its start, then its reset noise).
         """
+        tables = self._tables
+        if not any(options) and self._uniform(rows):
+            u, noise = self._draw_uniform(len(rows))
+            kernel_rows.install_uniform(
+                rows, u, self._d, self._states, self._masses, self._k, self._mass_stepped, self._delay, self._mixtures,
+                self._counts, self._ref_index, tables.times, tables.r, tables.rd, self._r_now, self._rd_now, noise,
+                self.config.noise_std, self._obs_high, self._obs, self._c, out, state_out,
+            )  # fmt: skip
+            return
         owned = self._owned[rows]
         shared = np.flatnonzero(~owned) if owned.any() else None  # None: every row draws from the shared one
         if shared is None or len(shared):
             rng = self._generator()
             sub = rows if shared is None else rows[shared]
             picked = options if shared is None else [options[j] for j in shared.tolist()]
-            self._install(sub, draw_starts(self.config, rng, picked), rng, out)
+            self._install(sub, draw_starts(self.config, rng, picked), rng, out, state_out)
         if shared is not None:
             for j, i in enumerate(rows.tolist()):
                 own = self._own[i]
                 if own is not None:
-                    self._install(rows[j : j + 1], draw_starts(self.config, own, [options[j]]), own, out)
+                    self._install(rows[j : j + 1], draw_starts(self.config, own, [options[j]]), own, out, state_out)
 
-    def _install(self, rows: NDArray[np.int64], start: Starts, rng: np.random.Generator, out: FloatArray) -> None:
+    def _install(
+        self, rows: NDArray[np.int64], start: Starts, rng: np.random.Generator, out: FloatArray, state_out: FloatArray
+    ) -> None:
         """Install ``start`` on ``rows`` (then draw their reset noise from ``rng``), in one compiled call."""
         width = start.mixtures.shape[2]
         if width > self._mixtures.shape[2]:
@@ -457,11 +507,11 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             self._push_until[rows] = -np.inf
         noise = rng.normal(0.0, 1.0, size=(len(rows), self._meas_dim)) if self._noisy else self._no_noise
         tables = self._tables
-        kernel.install_rows(
+        kernel_rows.install_rows(
             rows, start.states, start.masses, start.mixtures, np.maximum(start.counts, 1), index, self._states,
             self._masses, self._k, self._mass_stepped, self._delay, self._mixtures, self._counts, self._ref_index,
             tables.times, tables.r, tables.rd, self._r_now, self._rd_now, noise, self.config.noise_std,
-            self._obs_high, self._obs, self._c, out,
+            self._obs_high, self._obs, self._c, out, state_out,
         )  # fmt: skip
         if len(self._tables) > 4 * self.num_envs + 64:  # references passed per reset pile up
             self._ref_index = self._tables.compact(self._ref_index)
@@ -485,7 +535,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
 
     def _pushes(self, active: BoolArray) -> FloatArray:
         if self.pushes is None:
-            return np.zeros(self.num_envs)
+            return self._no_push
         if self._push_table is not None:
             return np.where(active, self._push_table[self._k], 0.0)
         t0 = self._tables.times[self._k]
@@ -510,14 +560,15 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         self._tables.grow(steps)
         self._push_table = self._fixed_pushes()
 
-    def _info(self, rows: NDArray[np.int64], out: FloatArray) -> dict[str, Any]:
-        """Vector ``info`` of ``rows`` from the current arrays and the kernel's per-row numbers ``out``."""
+    def _info(self, rows: NDArray[np.int64], out: FloatArray, state_out: FloatArray) -> dict[str, Any]:
+        """Vector ``info`` of ``rows`` from this step's block ``out`` (:data:`~segway_env.layout.ROW_INFO`) and
+        states ``state_out``, both fresh arrays: every row's entries are views of them."""
         columns = {
-            "time": self._tables.times[self._k],
-            "rider_mass": self._masses,
-            "reference": self._r_now,
-            "reference_rate": self._rd_now,
-            "state": self._states.T,
+            "time": out[TIME],
+            "rider_mass": out[RIDER_MASS],
+            "reference": out[REFERENCE],
+            "reference_rate": out[REFERENCE_RATE],
+            "state": state_out,
             "force": out[FORCE],
             "push": out[PUSH],
         }

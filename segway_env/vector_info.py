@@ -25,15 +25,16 @@ def vector_info(
     columns: Mapping[str, NDArray[Any]],
     cost: Mapping[str, NDArray[Any]],
 ) -> dict[str, Any]:
-    """``info`` of ``rows`` out of ``n``: copies of ``columns`` and ``cost`` (arrays over all rows), zero elsewhere.
+    """``info`` of ``rows`` out of ``n`` from ``columns`` and ``cost`` (float64 arrays over all rows).
 
-    ``all_rows`` is the read-only all-True mask used when ``rows`` are every row.
+    When ``rows`` are every row, the entries are the arrays themselves (the caller passes fresh
+    ones) and the masks the read-only all-True ``all_rows``; else copies, zero outside ``rows``.
     """
     if len(rows) == n:
         mask = all_rows
 
         def pick(source: NDArray[Any]) -> NDArray[Any]:
-            return np.array(source, dtype=np.float64)
+            return source
 
     else:
         mask = np.zeros(n, dtype=np.bool_)
