@@ -201,7 +201,7 @@ def _rk4_pass(
         W[j] = w1 if go else w
 
 
-@_inline
+@_compiled
 def _physics(
     lo: int, hi: int, k: Any, force: Any, active: Any, states: Any, masses: Any, push: Any, r_now: Any,
     rd_now: Any, out: Any,
@@ -227,17 +227,20 @@ def _physics(
         _rk4_pass(k, 1, force, go, X, V, T, W, masses_lo, pushes)
     else:
         _rk4_pass(k, k.substeps, force, go, X, V, T, W, masses_lo, pushes)
-    for i in range(lo, hi):
+    for i in range(lo, hi):  # no branch: selects only
         x1, v1, th1, w1 = states[0, i], states[1, i], states[2, i], states[3, i]
         fell = fallen(x1, v1, th1, w1, k.fall_angle, k.track_limit)
         rates = to_fixed_tuple(out[:N_COST, i], N_COST)  # type: ignore[call-arg]
         out[REWARD, i] = period_reward(rates, k.dt, fell, k.fall_penalty)
         out[FELL, i] = 1.0 if fell else 0.0
-        if not ((x1 - x1 == 0.0) and (v1 - v1 == 0.0) and (th1 - th1 == 0.0) and (w1 - w1 == 0.0)):
-            states[0, i], states[1, i], states[2, i], states[3, i] = _finite(x1), _finite(v1), _finite(th1), _finite(w1)
+        ok = (x1 - x1 == 0.0) & (v1 - v1 == 0.0) & (th1 - th1 == 0.0) & (w1 - w1 == 0.0)
+        states[0, i] = x1 if ok else _finite(x1)
+        states[1, i] = v1 if ok else _finite(v1)
+        states[2, i] = th1 if ok else _finite(th1)
+        states[3, i] = w1 if ok else _finite(w1)
 
 
-@_inline
+@_compiled
 def _next_reference(
     lo: int, hi: int, active: Any, k: Any, times: Any, ref_index: Any, tables_r: Any, tables_rd: Any,
     mixtures: Any, counts: Any, r_now: Any, rd_now: Any,
@@ -285,17 +288,28 @@ def _step_chunk(
         force[i - lo] = f
     _physics(lo, hi, kc, force, active, states, masses, push, r_now, rd_now, out)
     _next_reference(lo, hi, active, k, times, ref_index, tables_r, tables_rd, mixtures, counts, r_now, rd_now)
-    for i in range(lo, hi):
+    _report(
+        lo, hi, active, states, masses, k, r_now, rd_now, times, noise, std, high, max_steps, out, obs, state_out,
+        reward, terminated, truncated, done,
+    )  # fmt: skip
+
+
+@_compiled
+def _report(
+    lo: int, hi: int, active: Any, states: Any, masses: Any, k: Any, r_now: Any, rd_now: Any, times: Any,
+    noise: Any, std: Any, high: Any, max_steps: int, out: Any, obs: Any, state_out: Any, reward: Any,
+    terminated: Any, truncated: Any, done: Any,
+) -> None:  # fmt: skip
+    """Rows ``lo:hi`` after their period: observation, flags and ``info`` columns."""
+    for i in range(lo, hi):  # an inactive row's observation is its install's to write
+        _write_obs(
+            states[0, i], states[1, i], states[2, i], states[3, i], noise, i, std, r_now[i], rd_now[i], high, obs, i
+        )
         go = active[i]
-        if go:
-            _write_obs(
-                states[0, i], states[1, i], states[2, i], states[3, i], noise, i, std, r_now[i], rd_now[i], high,
-                obs, i,
-            )  # fmt: skip
-        fell = go and out[FELL, i] != 0.0
-        cut = go and k[i] >= max_steps
+        fell = go & (out[FELL, i] != 0.0)
+        cut = go & (k[i] >= max_steps)
         reward[i] = out[REWARD, i] if go else 0.0
-        terminated[i], truncated[i], done[i] = fell, cut, fell or cut
+        terminated[i], truncated[i], done[i] = fell, cut, fell | cut
         _report_info(i, k, times, masses, r_now, rd_now, states, out, state_out)
 
 
@@ -317,7 +331,8 @@ def _step_rows(
     0`` of ``tables_*``, or the mixture ``mixtures[i]``); ``obs[i]`` the float32 observation with
     noise ``noise[i]``; ``reward``, ``terminated`` (a fall), ``truncated`` (``k[i] >=
     max_steps``) and ``done`` (either) the step's flags. Inactive rows (being reset) keep their
-    state, step index, delay line, reference and observation and report reward 0, not done. Then
+    state, step index, delay line and reference and report reward 0, not done; their observation is
+    overwritten (the caller installs them right after: every inactive row starts an episode). Then
     ``rows`` start new episodes from ``u`` (:func:`install_uniform`, with ``d`` and the noise
     ``reset_noise``; their ``mass_stepped`` flag is cleared); pass an empty ``rows`` to start none.
 
@@ -349,7 +364,17 @@ def _step_rows(
 step_rows = numba.njit(cache=True, parallel=True, error_model="numpy")(_step_rows)
 step_rows_serial = numba.njit(cache=True, error_model="numpy")(_step_rows)
 refresh_cache(
-    (fill_mixtures, install_rows, install_uniform, _step_chunk, step_rows, step_rows_serial),
+    (
+        fill_mixtures,
+        install_rows,
+        install_uniform,
+        _physics,
+        _next_reference,
+        _report,
+        _step_chunk,
+        step_rows,
+        step_rows_serial,
+    ),
     (*kernel.FORMULA_MODULES, kernel),
     "segway_env_rows",
 )
