@@ -22,7 +22,7 @@ from segway_env.episode import (
     draw_starts,
     shared_time_grid,
 )
-from segway_env.layout import FELL, FORCE, N_COST, OUTPUTS, REWARD, constants
+from segway_env.layout import FELL, FORCE, OUTPUTS, REWARD, constants
 from segway_env.references import MixtureReference, Reference
 
 __all__ = ["DEFAULT_MEASURED_NOISE", "RESET_OPTIONS", "SPEED_BOUND", "SegwayEnv"]
@@ -157,6 +157,9 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
         self._meas_dim = 4 if self.observe == "state" else 2
         self._zeros = np.zeros(self._meas_dim)
         self._c = constants(self.config)
+        # Per-step lookups kept as plain attributes (the config's properties are calls).
+        self._noise_std = self.config.noise_std
+        self._mass_step, self._pushed, self._delay_steps = self.mass_step, self.pushes is not None, self.actuation_delay
         self._out = np.zeros(len(OUTPUTS))
         self._obs = np.zeros(self._meas_dim + 2, dtype=np.float32)
         self._tables = ReferenceTables(self.dt, _GRID_STEPS, 2 * self.track_limit)
@@ -166,6 +169,7 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
         # Step index, time grid t_k and the episode's reference on it (a mixture is filled lazily).
         self._k = 0
         self._times = shared_time_grid(self.dt, _GRID_STEPS)
+        self._time_list: list[float] = self._times.tolist()
         self._ref_r = np.zeros(len(self._times))
         self._ref_rd = np.zeros(len(self._times))
         self._ref_filled = 0
@@ -200,7 +204,7 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
         self._terminated = False
         r, r_dot = self._ref_r[0], self._ref_rd[0]
         z = self.np_random.normal(0.0, 1.0, size=self._meas_dim) if self._noisy else self._zeros
-        kernel.observe_single(self._state, z, self.config.noise_std, r, r_dot, self._obs_high, self._obs)
+        kernel.observe_single(self._state, z, self._noise_std, r, r_dot, self._obs_high, self._obs)
         x, x_dot, theta, theta_dot = self._state.tolist()
         cost = self.weights.rate_terms(x, x_dot, theta, theta_dot, float(r), float(r_dot), 0.0)
         info = self._info(r, r_dot, force=0.0, push=0.0, cost=cost)
@@ -220,38 +224,47 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
             if a.dtype.kind not in "iuf":
                 raise ValueError(f"action must hold a real number, got {action!r} (dtype {a.dtype})")
             a0 = float(a[0])
-        if a0 != a0 or a0 in (np.inf, -np.inf):
+        if a0 - a0 != 0.0:  # NaN or ±inf
             raise ValueError(f"action must be finite, got {a0!r}")
         if self._terminated:
             return self._after_termination()
-        if self.mass_step is not None and not self._mass_stepped and self._time >= self.mass_step.time - 1e-12:
+        mass_step = self._mass_step
+        if mass_step is not None and not self._mass_stepped and self._time >= mass_step.time - 1e-12:
             self._mass_stepped = True
-            self._rider_mass += self.mass_step.delta
+            self._rider_mass += mass_step.delta
             self._plant = self.params.with_rider_mass(self._rider_mass)
-        push = self._push_schedule.force(self._time) if self.pushes is not None else 0.0
+        push = self._push_schedule.force(self._time) if self._pushed else 0.0
 
         k = self._k
         if k + 1 >= self._ref_filled:
             self._fill_reference(k + 1)
         z = self.np_random.normal(0.0, 1.0, size=self._meas_dim) if self._noisy else self._zeros
-        r1, rd1 = self._ref_r[k + 1], self._ref_rd[k + 1]
-        self._transition(a0, push, self._ref_r[k], self._ref_rd[k], r1, rd1, z)
-        if self.actuation_delay:
-            self._delay_pos = (self._delay_pos + 1) % self.actuation_delay
+        ref_r, ref_rd = self._ref_r, self._ref_rd
+        r1, rd1 = float(ref_r[k + 1]), float(ref_rd[k + 1])
+        self._transition(a0, push, float(ref_r[k]), float(ref_rd[k]), r1, rd1, z)
+        if self._delay_steps:
+            self._delay_pos = (self._delay_pos + 1) % self._delay_steps
         out = self._out.tolist()
-        reward, fell, force = out[REWARD], out[FELL], out[FORCE]
         self._k = k + 1
-        self._time = float(self._times[k + 1])
-        terminated = fell > 0.0
+        self._time = self._time_list[k + 1]
+        terminated = out[FELL] > 0.0
         self._terminated = terminated
-        cost = dict(zip(COST_TERMS, out[:N_COST], strict=False))
         obs = self._obs.copy()
-        info = self._info(r1, rd1, force=force, push=push, cost=cost)
+        info = {
+            "time": self._time,
+            "rider_mass": self._rider_mass,
+            "reference": r1,
+            "reference_rate": rd1,
+            "state": self._state.copy(),
+            "force": out[FORCE],
+            "push": push,
+            "cost": dict(zip(COST_TERMS, out, strict=False)),
+        }
         if terminated:
             self._last = (obs, info)
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, False, info
+        return obs, out[REWARD], terminated, False, info
 
     def _transition(
         self, action: float, push: float, r: float, rd: float, r1: float, rd1: float, z: FloatArray
@@ -265,7 +278,7 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
         """
         kernel.step_single(
             action, self._state, push, r, rd, r1, rd1, self._rider_mass, self._c, self._delay_line, self._delay_pos,
-            z, self.config.noise_std, self._obs_high, self._out, self._obs,
+            z, self._noise_std, self._obs_high, self._out, self._obs,
         )  # fmt: skip
 
     def _after_termination(self) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
@@ -306,6 +319,7 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
             while steps < needed:
                 steps *= 2
             self._times = shared_time_grid(self.dt, steps)
+            self._time_list = self._times.tolist()
             self._tables = ReferenceTables(self.dt, steps, 2 * self.track_limit)
             if self._mixture is None:
                 j = self._tables.index(self._reference)

@@ -352,7 +352,7 @@ class SegwayRigidEnv(SegwayEnv):
         self._out[:N_COST] = rates
         self._out[REWARD] = period_reward(rates, self.dt, fell, self.fall_penalty)
         self._out[FELL], self._out[FORCE], self._out[PUSH] = float(fell), force, push
-        kernel.observe_single(self._state, z, self.config.noise_std, r1, rd1, self._obs_high, self._obs)
+        kernel.observe_single(self._state, z, self._noise_std, r1, rd1, self._obs_high, self._obs)
 
     def _advance(self, force: float, push: float) -> None:
         """Advance ``self._state`` by one control period with pymunk."""
