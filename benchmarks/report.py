@@ -204,8 +204,8 @@ def render(res: Results) -> str:
     lines += [
         "",
         f"The step kernel alone reaches {_ratio(v.sps[alone][big], c_big)} of CartPoleVectorEnv at {big} envs on "
-        "one thread; the per-step Python around it (action check, batched episode starts, `info` arrays) is the "
-        "difference between the kernel-alone and the env columns.",
+        "one thread (without episode starts); the env's step is that call plus the draws of the rows that start "
+        "and a few lines of Python (action check, `info` dict of views).",
         "",
     ]
     return "\n".join(lines)
@@ -221,8 +221,10 @@ def _reset_lines(r: ResetResult | None) -> list[str]:
         "|---:|---:|---:|---:|",
         f"| {r.step_ms:.3f} | {r.reset_ms:.3f} | {r.share:.1%} | {r.resets_per_step:.1f} |",
         "",
-        "Episode starts: the batched draws (`segway_env.episode.draw_starts`) and one compiled install "
-        "(`segway_env.kernel.install_rows`) per step.",
+        "Episode starts: one `Generator.random` draw per step for the rows that start (`_draw_uniform`) and "
+        "their install, which the step kernel runs after the rows' periods (timed apart by replaying "
+        "`segway_env.kernel_rows.install_uniform` on copies of the arrays); starts of one row alone go "
+        "through `segway_env.episode.draw_starts` and `install_rows`.",
         "",
     ]
 

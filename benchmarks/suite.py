@@ -345,33 +345,70 @@ class ResetResult:
 def measure_resets(num_envs: int = 4096, steps: int = 600, seed: int = 0) -> ResetResult:
     """Time ``steps`` random-action steps of ``SegwayVectorEnv`` (``threads=1``) and, within them, its episode starts.
 
-    The env's ``_start`` (draws, install, reset observation and cost) is wrapped by a timer on
-    the instance; rows reset per step are counted from the ``terminated | truncated`` flags.
+    An episode start is Python's draw of its uniform numbers (``_draw_uniform``, timed on the
+    instance) and the install that the step kernel runs after the rows' periods: the step's
+    kernel call is run again on copies of its arrays, three times with the step's starting rows and
+    three times with none, and the difference of the fastest of each is the install's time. Starts outside the fused path
+    (``_start``, a row starting alone) are timed whole. ``step_ms`` is the median step; ``reset_ms`` the
+    median over the steps with starts times their share of the steps (medians: a loaded
+    machine's preemptions hit single steps and replays); rows started per step are counted from
+    the ``terminated | truncated`` flags.
     """
+    import inspect
+
+    from segway_env import kernel_rows
+
     _check_positive_int("num_envs", num_envs)
     _check_positive_int("steps", steps)
     envs: Any = gym.make_vec("Segway-v0", num_envs=num_envs, threads=1).unwrapped
     envs.reset(seed=seed)
     rng = np.random.default_rng(seed)
     actions = [rng.uniform(-1.0, 1.0, size=(num_envs, 1)).astype(np.float32) for _ in range(16)]
-    spent = [0.0]
-    start_rows = envs._start
+    rows_at = list(inspect.signature(kernel_rows._step_rows).parameters).index("rows")
+    spent, calls, copied = [0.0], [], [0.0]
+    start_rows, draw_uniform, run_kernel = envs._start, envs._draw_uniform, envs._threads.run
 
-    def timed_start(*args: Any) -> None:
+    def timed(fn: Callable[..., Any]) -> Callable[..., Any]:
+        def run(*args: Any) -> Any:
+            t0 = time.perf_counter()
+            result = fn(*args)
+            spent[0] += time.perf_counter() - t0
+            return result
+
+        return run
+
+    def kept(serial: Callable[..., Any], parallel: Callable[..., Any], *args: Any) -> Any:
         t0 = time.perf_counter()
-        start_rows(*args)
-        spent[0] += time.perf_counter() - t0
+        calls.append([a.copy() if isinstance(a, np.ndarray) else a for a in args])  # before the call changes them
+        copied[0] = time.perf_counter() - t0  # not part of the step
+        return run_kernel(serial, parallel, *args)
+
+    def replay(args: list[Any], rows: NDArray[np.int64]) -> float:
+        fresh: list[Any] = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
+        fresh[rows_at] = rows
+        t0 = time.perf_counter()
+        kernel_rows.step_rows_serial(*fresh)
+        return time.perf_counter() - t0
 
     for t in range(50):  # into the steady state of falls and restarts
         envs.step(actions[t % 16])
-    envs._start = timed_start
-    done = 0
-    t0 = time.perf_counter()
+    envs._start, envs._draw_uniform, envs._threads.run = timed(start_rows), timed(draw_uniform), kept
+    done, step_s, start_s = 0, [], []
     for t in range(steps):
+        calls.clear()
+        spent[0] = 0.0
+        t0 = time.perf_counter()
         _, _, terminated, truncated, _ = envs.step(actions[t % 16])
+        step_s.append(time.perf_counter() - t0 - copied[0])
         done += int(np.count_nonzero(terminated | truncated))
-    total = time.perf_counter() - t0
-    return ResetResult(num_envs, steps, total / steps * 1e3, spent[0] / steps * 1e3, done / steps)
+        rows = calls[0][rows_at]
+        if len(rows):
+            with_rows = min(replay(calls[0], rows) for _ in range(3))  # the least preempted of three
+            spent[0] += max(0.0, with_rows - min(replay(calls[0], rows[:0]) for _ in range(3)))
+        start_s.append(spent[0])
+    started = [x for x in start_s if x > 0.0]
+    start_ms = statistics.median(started) * len(started) / steps * 1e3 if started else 0.0
+    return ResetResult(num_envs, steps, statistics.median(step_s) * 1e3, start_ms, done / steps)
 
 
 @dataclass(frozen=True)

@@ -12,24 +12,19 @@ numpy evaluates on arrays and numba compiles for floats (``register_jitable``, i
 - :func:`segway_env.references.mixture_value` (a random reference's segment).
 
 This module arranges them into one period of one row (:func:`period`, compiled into every
-kernel) and lays rows out for speed. :func:`step_single` is the single env's step;
-:func:`step_rows` (numba's threads) and :func:`step_rows_serial` (the calling thread) are the
-vector env's, compiled from one source: per chunk of rows, a pass for the force (clip,
-saturation, delay line), a branch-free pass for the physics, the cost and the fall over the
-chunk (the compiler vectorises it: there is no libm call in it), a pass for the next reference
-and one for the float32 observation. The vector env keeps its states column-wise, ``(4, n)``,
-and its outputs as rows of :data:`segway_env.layout.OUTPUTS`, ``(len(OUTPUTS), n)``. The
-single env and every row of the vector env run the same compiled arithmetic without fused
-multiply-adds, so they agree bit for bit (``tests/segway_env/test_kernel.py``,
-``tests/segway_env/test_vector.py``); numpy's evaluation of the same functions
-(:func:`~segway_env.dynamics.rk4_step`, :meth:`~segway_env.CostWeights.terms`, a
-:class:`~segway_env.references.MixtureReference`) gives the same bits as well.
+kernel). :func:`step_single` is the single env's step; the vector env's step, which lays rows
+out for speed, is :mod:`segway_env.kernel_rows`. The single env and every row of the vector env
+run the same compiled arithmetic without fused multiply-adds, so they agree bit for bit
+(``tests/segway_env/test_kernel.py``, ``tests/segway_env/test_vector.py``); numpy's evaluation
+of the same functions (:func:`~segway_env.dynamics.rk4_step`,
+:meth:`~segway_env.CostWeights.terms`, a :class:`~segway_env.references.MixtureReference`)
+gives the same bits as well.
 
 Compiled functions are cached on disk (``cache=True``): the first import on a machine compiles
 them (:data:`compile_seconds` measures it; a few seconds), later imports load them. numba keys
-its cache on this file only; :func:`_refresh_cache` drops the cache when a formula's module has
-changed since it was written, so editing a formula never runs stale code. Threads: see
-:mod:`segway_env.threads`.
+its cache on a function's own file only; :func:`refresh_cache` drops the cache when a module it
+compiled in has changed since it was written, so editing a formula never runs stale code.
+Threads: see :mod:`segway_env.threads`.
 """
 
 from __future__ import annotations

@@ -1,8 +1,10 @@
 """``SegwayVectorEnv``: a native, batched :class:`gymnasium.vector.VectorEnv` of the Segway with a rider.
 
+(Over 400 lines: one Gymnasium class, whose reset and autoreset rules and their docs belong together.)
+
 The ``vector_entry_point`` of ``Segway-v0`` and ``SegwayMeasured-v0``:
 ``gym.make_vec("Segway-v0", num_envs=1024)`` builds it. Every row is stepped by the compiled
-:func:`segway_env.kernel.step_rows`, a parallel loop of the very :func:`~segway_env.kernel.step_row`
+:func:`segway_env.kernel_rows.step_rows`, a parallel loop of the very :func:`~segway_env.kernel.period`
 the single env calls (RK4 of :func:`segway_env.dynamics._accelerations`, cost, fall test), with
 the action clip, the delay line, the next reference and the float32 observation; nothing of the
 model is copied here.
@@ -32,10 +34,16 @@ autoreset, which made episode starts the cost of the whole step.)
 
 Speed
 -----
-One compiled call per step for the physics, the reward and the observations of all rows; episode
-starts are a handful of batched numpy draws per step (a per-row Python loop remains only for
-:class:`~segway_env.RandomPushes`). References other than the random mixture are evaluated once
-per distinct reference on the time grid (:class:`~segway_env.episode.ReferenceTables`).
+One compiled call per step (:func:`segway_env.kernel_rows.step_rows`) does the physics, the
+reward and the flags, the observations and the ``info`` columns of all rows (``info`` entries are
+views of one fresh block per step), and installs the rows that start an episode: with the
+shared generator, a plain reset and the random reference, their starts are one
+``Generator.random`` block (``draw_starts``' numbers, in its order) turned into states, masses
+and references inside the kernel. Other starts (own generators, options, other references,
+:class:`~segway_env.RandomPushes`, a mass step, a row starting alone) go through
+:func:`segway_env.episode.draw_starts` and :func:`~segway_env.kernel_rows.install_rows`.
+References other than the random mixture are evaluated once per distinct reference on the time
+grid (:class:`~segway_env.episode.ReferenceTables`).
 """
 
 from __future__ import annotations

@@ -348,3 +348,35 @@ def test_segway_env_works_without_stable_baselines3() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
     assert 'pip install "segway-gym[train]"' in out.stdout
+
+
+@pytest.mark.parametrize("rider_mass_range", [(60.0, 140.0), None], ids=["masses", "no-masses"])
+def test_starts_from_one_uniform_block_are_draw_starts_bit_for_bit(rider_mass_range: Any) -> None:
+    """The kernel's install from one Generator.random block == draw_starts (separate calls) + install_rows."""
+    from segway_env import kernel_rows
+    from segway_env.episode import draw_starts
+    from segway_env.layout import ROW_INFO
+
+    pair = [SegwayVectorEnv(40, rider_mass_range=rider_mass_range) for _ in range(2)]
+    for env in pair:
+        env.reset(seed=5)
+    rows = np.array([3, 7, 8, 21, 39])
+    blocks = [(np.zeros((len(ROW_INFO), 40)), np.zeros((40, 4))) for _ in pair]
+    fused, general = pair
+    fused._seed(11)
+    u, noise = fused._draw_uniform(len(rows))
+    t = fused._tables
+    kernel_rows.install_uniform(
+        rows, u, fused._d, fused._states, fused._masses, fused._k, fused._mass_stepped, fused._delay, fused._mixtures,
+        fused._counts, fused._ref_index, t.times, t.r, t.rd, fused._r_now, fused._rd_now, noise,
+        fused.config.noise_std, fused._obs_high, fused._obs, fused._c, *blocks[0],
+    )  # fmt: skip
+    general._seed(11)
+    rng = general._generator()
+    general._install(rows, draw_starts(general.config, rng, [{}] * len(rows)), rng, *blocks[1])
+    assert fused._rng is not None and fused._rng.random() == rng.random()  # the generators end level
+    for name in ("_states", "_masses", "_k", "_counts", "_ref_index", "_r_now", "_rd_now", "_obs"):
+        assert np.array_equal(getattr(fused, name), getattr(general, name)), name
+    cols = fused._counts[rows].max()
+    assert np.array_equal(fused._mixtures[rows, :, :cols], general._mixtures[rows, :, :cols])
+    assert np.array_equal(blocks[0][0], blocks[1][0]) and np.array_equal(blocks[0][1], blocks[1][1])
