@@ -319,9 +319,9 @@ def _step_rows(
     counts: Any, noise: Any, std: Any, high: Any, c: Any, max_steps: int, out: Any, obs: Any, state_out: Any,
     reward: Any, terminated: Any, truncated: Any, done: Any, rows: Any, u: Any, d: Any, reset_noise: Any,
     mass_stepped: Any,
-) -> int:  # fmt: skip
-    """One period of every active row, in place (the vector env's step); returns -1, or the first row
-    whose action is not finite (then nothing has changed).
+) -> None:  # fmt: skip
+    """One period of every active row, in place (the vector env's step; the caller checks that the
+    actions are finite).
 
     Per row ``i``: the action is clipped, saturated and, with ``delay`` of shape ``(n, D)``,
     exchanged for the force of ``D`` periods ago; :func:`~segway_env.kernel.period` from
@@ -341,10 +341,6 @@ def _step_rows(
     function, so each row's arithmetic is the same either way.
     """
     n = states.shape[1]
-    for i in range(n):
-        a = actions[i]
-        if not a - a == 0.0:
-            return i
     chunks = (n + CHUNK_ROWS - 1) // CHUNK_ROWS
     for chunk in numba.prange(chunks):
         lo = chunk * CHUNK_ROWS
@@ -358,7 +354,6 @@ def _step_rows(
             rows, u, d, states, masses, k, mass_stepped, delay, mixtures, counts, ref_index, times, tables_r,
             tables_rd, r_now, rd_now, reset_noise, std, high, obs, c, out, state_out,
         )  # fmt: skip
-    return -1
 
 
 step_rows = numba.njit(cache=True, parallel=True, error_model="numpy")(_step_rows)

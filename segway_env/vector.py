@@ -328,6 +328,9 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
                 f"pass e.g. np.zeros(({n}, 1), dtype=np.float32)"
             )
         a = np.ascontiguousarray(a.reshape(n), dtype=np.float64)
+        if not np.isfinite(a).all():  # before anything draws or changes
+            bad = np.flatnonzero(~np.isfinite(a))
+            raise ValueError(f"actions must be finite, got non-finite values in rows {bad[:10].tolist()}")
         resetting = self._autoreset
         rows = np.flatnonzero(resetting)
         active = ~resetting if len(rows) else self._all
@@ -349,7 +352,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         reward, flags, done = np.empty(n), np.empty((2, n), dtype=np.bool_), np.empty(n, dtype=np.bool_)
         terminated, truncated = flags
         tables = self._tables
-        bad = self._threads.run(
+        self._threads.run(
             kernel_rows.step_rows_serial, kernel_rows.step_rows,
             a, active, self._states, self._masses, push, self._k, self._r_now, self._rd_now, self._delay,
             self._delay_pos, tables.times, self._ref_index, tables.r, tables.rd, self._mixtures, self._counts, z,
@@ -357,10 +360,6 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             terminated, truncated, done, rows if fused else self._no_rows, u, self._d, reset_noise,
             self._mass_stepped,
         )  # fmt: skip
-        if bad >= 0:
-            raise ValueError(
-                f"actions must be finite, got non-finite values in rows {np.flatnonzero(~np.isfinite(a))[:10].tolist()}"
-            )
         if self.actuation_delay:
             self._delay_pos = (self._delay_pos + 1) % self.actuation_delay
         if len(rows) and not fused:

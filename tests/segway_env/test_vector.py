@@ -380,3 +380,20 @@ def test_starts_from_one_uniform_block_are_draw_starts_bit_for_bit(rider_mass_ra
     cols = fused._counts[rows].max()
     assert np.array_equal(fused._mixtures[rows, :, :cols], general._mixtures[rows, :, :cols])
     assert np.array_equal(blocks[0][0], blocks[1][0]) and np.array_equal(blocks[0][1], blocks[1][1])
+
+
+def test_a_rejected_action_changes_nothing() -> None:
+    """A step refused for a NaN action draws nothing and moves nothing: the run continues as if it never came."""
+    pair = [SegwayVectorEnv(300, sensor_noise_std=0.01) for _ in range(2)]
+    rng = np.random.default_rng(2)
+    actions = [rng.uniform(-1.5, 1.5, size=(300, 1)).astype(np.float32) for _ in range(60)]
+    for env in pair:
+        env.reset(seed=4)
+    for t, a in enumerate(actions):
+        if t == 30:
+            bad = a.copy()
+            bad[7, 0] = np.nan
+            with pytest.raises(ValueError, match=r"non-finite values in rows \[7\]"):
+                pair[0].step(bad)
+        results = [env.step(a) for env in pair]
+        assert data_equivalence(results[0], results[1], exact=True), t
