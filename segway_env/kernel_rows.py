@@ -18,6 +18,7 @@ single env bit for bit.
 
 from __future__ import annotations
 
+import types
 from typing import Any
 
 import numba
@@ -356,8 +357,18 @@ def _step_rows(
         )  # fmt: skip
 
 
-step_rows = numba.njit(cache=True, parallel=True, error_model="numpy")(_step_rows)
-step_rows_serial = numba.njit(cache=True, error_model="numpy")(_step_rows)
+def _named(fn: Any, name: str) -> Any:
+    """``fn`` as a function of another name: numba names a cache entry by the function's qualified name
+    and line, not by its compile options, so two compilations of one function would share (and
+    overwrite) one entry, and the serial kernel could load the parallel one."""
+    twin = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = twin.__name__ = name
+    twin.__doc__ = fn.__doc__
+    return twin
+
+
+step_rows = numba.njit(cache=True, parallel=True, error_model="numpy")(_named(_step_rows, "_step_rows_parallel"))
+step_rows_serial = numba.njit(cache=True, error_model="numpy")(_named(_step_rows, "_step_rows_serial"))
 refresh_cache(
     (
         fill_mixtures,
