@@ -118,3 +118,12 @@ def test_missing_numba_names_the_install_command() -> None:
     code = "import sys; sys.modules['numba'] = None\ntry:\n    import segway_env\nexcept ImportError as exc:\n    print(exc)\n"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
     assert 'needs numba for its compiled step kernel; install it with pip install "numba>=0.60,<0.70"' in out.stdout
+
+
+def test_serial_and_parallel_kernels_have_cache_entries_of_their_own() -> None:
+    """numba names cache entries by qualified name and line: the two step kernels must not share one."""
+    from segway_env import kernel_rows
+
+    names = {d.py_func.__qualname__ for d in (kernel_rows.step_rows, kernel_rows.step_rows_serial)}
+    assert len(names) == 2 and kernel_rows.step_rows.targetoptions.get("parallel") is True
+    assert "parallel" not in kernel_rows.step_rows_serial.targetoptions
