@@ -32,6 +32,7 @@ __all__ = [
     "DEFAULT_MEASURED_NOISE",
     "MAX_POLE_DT",
     "MIN_RIDER_MASS",
+    "SPEED_BOUND",
     "ConfigView",
     "EnvConfig",
     "as_number",
@@ -48,6 +49,8 @@ MAX_POLE_DT = 0.4
 #: Lightest rider accepted, kg (a tenth of the chassis' M = 10 kg). The heaviest follows from the
 #: plant: the unstable pole grows with the rider mass, and ``p · dt <= MAX_POLE_DT`` must hold.
 MIN_RIDER_MASS = 1.0
+#: Observation bounds of the velocities: |ẋ| in m/s and |θ̇| in rad/s.
+SPEED_BOUND = 50.0
 
 
 def as_number(name: str, value: object, hint: str = "") -> float:
@@ -274,8 +277,6 @@ class EnvConfig:
     @property
     def obs_high(self) -> NDArray[np.float32]:
         """Upper bounds of the observation (the lower ones are their negatives)."""
-        from segway_env.episode import SPEED_BOUND
-
         state_high = np.array([2 * self.track_limit, SPEED_BOUND, math.pi, SPEED_BOUND])
         meas_high = state_high if self.observe == "state" else state_high[[0, 2]]
         return np.concatenate([meas_high, [2 * self.track_limit, SPEED_BOUND]]).astype(np.float32)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from segway_env.config import EnvConfig, as_number, check_reference
+from segway_env.config import SPEED_BOUND, EnvConfig, as_number, check_reference
 from segway_env.disturbances import Push, PushSchedule
 from segway_env.references import (
     MixtureReference,
@@ -51,8 +51,6 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: Observation bounds of the velocities: |ẋ| in m/s and |θ̇| in rad/s.
-SPEED_BOUND = 50.0
 #: The keys ``reset(options=...)`` accepts.
 RESET_OPTIONS = ("rider_mass", "reference", "initial_state")
 
