@@ -6,6 +6,7 @@ deterministically; :mod:`agents.zoo` lists the trained agents shipped in ``agent
 
 from __future__ import annotations
 
-from agents.sb3_agent import ALGORITHMS, AgentLoadError, SB3Agent
+from agents.algorithms import ALGORITHMS
+from agents.sb3_agent import AgentLoadError, SB3Agent
 
 __all__ = ["ALGORITHMS", "AgentLoadError", "SB3Agent"]

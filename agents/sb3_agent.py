@@ -22,34 +22,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ALGORITHMS", "AgentLoadError", "SB3Agent", "load_model", "model_algorithm", "run_directory_of"]
+from agents.algorithms import ALGORITHMS, POLICY_MODULES, algorithm_class
 
-#: Algorithm names accepted in ``run.json`` and by ``segway-train --algo``.
-ALGORITHMS = ("ppo", "sac", "td3", "recurrent_ppo", "ars")
+__all__ = ["AgentLoadError", "SB3Agent", "load_model", "model_algorithm", "run_directory_of"]
 
 
 class AgentLoadError(ValueError):
     """A model file or run directory is missing, corrupt, or inconsistent."""
-
-
-def algorithm_class(algo: str) -> Any:
-    """The SB3 / sb3-contrib class for ``algo`` (imported lazily: needs the ``train`` extra)."""
-    try:
-        if algo == "recurrent_ppo":
-            from sb3_contrib import RecurrentPPO
-
-            return RecurrentPPO
-        if algo == "ars":  # augmented random search (sb3-contrib), e.g. with its LinearPolicy
-            from sb3_contrib import ARS
-
-            return ARS
-        import stable_baselines3 as sb3
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise ImportError('learned agents need the train extra: pip install "segway-gym[train]"') from exc
-    classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}
-    if algo not in classes:
-        raise ValueError(f"algo must be one of {ALGORITHMS}, got {algo!r}")
-    return classes[algo]
 
 
 def _read_run(directory: Path) -> dict[str, Any]:
@@ -66,15 +45,6 @@ def _read_run(directory: Path) -> dict[str, Any]:
     if run["algo"] not in ALGORITHMS:
         raise AgentLoadError(f"{path}: algo must be one of {ALGORITHMS}, got {run['algo']!r}")
     return dict(run)
-
-
-#: The policy class an SB3 model file stores, by module, and the algorithm that writes it.
-_POLICY_MODULES = {
-    "stable_baselines3.common.policies": "ppo",  # ActorCriticPolicy (also A2C's)
-    "stable_baselines3.sac.policies": "sac",
-    "stable_baselines3.td3.policies": "td3",
-    "sb3_contrib.common.recurrent.policies": "recurrent_ppo",
-}
 
 
 def model_algorithm(path: Path) -> str | None:
@@ -106,7 +76,7 @@ def model_algorithm(path: Path) -> str | None:
         ) from exc
     policy = data.get("policy_class") if isinstance(data, dict) else None
     module = policy.get("__module__") if isinstance(policy, dict) else None
-    return _POLICY_MODULES.get(str(module))
+    return POLICY_MODULES.get(str(module))
 
 
 def load_model(path: Path, algo: str, source: Path | str = "run.json") -> Any:

@@ -29,7 +29,7 @@ __all__ = ["build_parser", "families_from_args", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from agents.sb3_agent import ALGORITHMS
+    from agents.algorithms import ALGORITHMS
     from eval.cli_checks import SEED_MAX, int_option
     from eval.leaderboard import DEFAULT_AGENTS
 

@@ -202,7 +202,8 @@ def run_trial(task: TrialTask) -> dict[str, Any]:
         trained = (directory / "run.json").is_file() and (directory / "model.zip").is_file()
         started = time.perf_counter()
         if not trained:
-            from train.cli import latest_checkpoint, train
+            from train.checkpoints import latest_checkpoint
+            from train.cli import train
 
             # An interrupted attempt (Ctrl-C) resumes from its checkpoint; a failed one retrains from scratch.
             found = latest_checkpoint(directory)
@@ -248,7 +249,7 @@ def run_trial(task: TrialTask) -> dict[str, Any]:
             commit=run.get("commit"),
         )
     except KeyboardInterrupt:  # Ctrl-C: train saved a checkpoint; the next run of the sweep resumes it
-        from train.cli import latest_checkpoint
+        from train.checkpoints import latest_checkpoint
 
         found = latest_checkpoint(directory)
         attempt.update(status="interrupted", finished_utc=_now(), checkpoint_steps=found[1] if found else None)

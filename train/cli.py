@@ -16,30 +16,35 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import shlex
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+import torch
+import torch.nn as nn
 import yaml
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecNormalize
 
-from agents.sb3_agent import ALGORITHMS, algorithm_class
+import segway_env  # noqa: F401 - registers the ids
+from agents.algorithms import ALGORITHMS, algorithm_class
 from eval.cli_checks import SEED_MAX, int_option, prepare_output_dir
+from segway_env.history import HistoryObservation
 from train.artefacts import git_commit, package_versions, write_json_atomic, write_text_atomic
+from train.callbacks import evaluator_callbacks
+from train.checkpoints import latest_checkpoint, prune_checkpoints, save_checkpoint, save_model
 from train.config import TrainConfig, load_config, parse_overrides, resolve_hyperparams
+from train.curve import plot_training_curve
 from train.interrupt import EXIT_INTERRUPTED, deferred_interrupts, stop_callback
 from train.segments import SEGMENTS_FILE, add_segment, totals
 
-__all__ = ["ResumeMismatch", "latest_checkpoint", "main", "train"]
-
-_CKPT = re.compile(r"model_(\d+)_steps\.zip$")
+__all__ = ["ResumeMismatch", "build_parser", "main", "train"]
 
 
 def _activation(name: str) -> Any:
-    import torch.nn as nn
-
     return {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU}[name]
 
 
@@ -50,27 +55,8 @@ def _policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     return kwargs
 
 
-def latest_checkpoint(directory: Path) -> tuple[Path, int] | None:
-    """The newest ``checkpoints/model_<steps>_steps.zip`` of a run and its step count, if any."""
-    found = [
-        (int(m.group(1)), p)
-        for p in (directory / "checkpoints").glob("model_*_steps.zip")
-        if (m := _CKPT.search(p.name))
-    ]
-    if not found:
-        return None
-    steps, path = max(found)
-    return path, steps
-
-
 def _make_venv(cfg: TrainConfig, seed: int, out: Path, vecnormalize: Path | None, start_step: int = 0) -> Any:
     """The training envs; each (re)start logs its episodes to ``monitor/<start_step>/`` (Monitor overwrites)."""
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    import segway_env  # noqa: F401 - registers the ids
-    from segway_env.history import HistoryObservation
-
     venv = make_vec_env(
         cfg.env_id,
         n_envs=cfg.n_envs,
@@ -92,75 +78,23 @@ def _record(cfg: TrainConfig, seed: int) -> dict[str, Any]:
     return {"algo": cfg.algo, "env_id": cfg.env_id, "history": cfg.history, "normalize": cfg.normalize, "seed": seed}
 
 
-def _save(model: Any, venv: Any, model_path: Path, vn_path: Path, record: dict[str, Any]) -> None:
-    """Normalisation statistics and the self-contained model (record and statistics inside), each atomic."""
-    from stable_baselines3.common.vec_env import VecNormalize
+class _Checkpoints(BaseCallback):  # type: ignore[misc]
+    """A checkpoint every ``freq`` env steps (0: none), written atomically; only the ``keep`` newest kept (0: all)."""
 
-    from agents.bundle import embed
-    from eval.atomic import atomic_path
+    def __init__(self, freq: int, directory: Path, record: dict[str, Any], keep: int = 0) -> None:
+        super().__init__()
+        self._freq, self._directory, self._record, self._keep = freq, directory, record, keep
+        self._next = 0
 
-    normalized = isinstance(venv, VecNormalize)
-    if normalized:
-        with atomic_path(vn_path) as tmp:
-            venv.save(str(tmp))
-    with atomic_path(model_path) as tmp:
-        with tmp.open("wb") as fh:
-            model.save(fh)
-        embed(tmp, {**record, "normalize": normalized}, vn_path if normalized else None)
+    def _on_training_start(self) -> None:
+        self._next = (self.num_timesteps // self._freq + 1) * self._freq if self._freq else 0
 
-
-class _Checkpoints:
-    """SB3 callback factory: a checkpoint every ``freq`` env steps, written atomically."""
-
-    @staticmethod
-    def make(freq: int, directory: Path, record: dict[str, Any], keep: int = 0) -> Any:
-        from stable_baselines3.common.callbacks import BaseCallback
-
-        class CheckpointAtomic(BaseCallback):
-            def __init__(self) -> None:
-                super().__init__()
-                self._next = 0
-
-            def _on_training_start(self) -> None:
-                self._next = (self.num_timesteps // freq + 1) * freq if freq else 0
-
-            def _on_step(self) -> bool:
-                if freq and self.num_timesteps >= self._next:
-                    save_checkpoint(self.model, directory, record)
-                    prune_checkpoints(directory, keep)
-                    self._next += freq
-                return True
-
-        return CheckpointAtomic()
-
-
-def prune_checkpoints(directory: Path, keep: int) -> list[int]:
-    """Delete all but the ``keep`` newest checkpoints (model and statistics); 0 keeps all. Returns the steps removed."""
-    if keep <= 0:
-        return []
-    found = sorted(
-        (int(m.group(1)), p)
-        for p in (directory / "checkpoints").glob("model_*_steps.zip")
-        if (m := _CKPT.search(p.name))
-    )
-    removed = found[:-keep]
-    for steps, path in removed:
-        path.unlink()
-        path.with_name(f"vecnormalize_{steps}_steps.pkl").unlink(missing_ok=True)
-    return [steps for steps, _ in removed]
-
-
-def save_checkpoint(model: Any, directory: Path, record: dict[str, Any]) -> Path:
-    """Save ``model`` (and its VecNormalize) as ``checkpoints/model_<steps>_steps.zip``, self-contained."""
-    steps = int(model.num_timesteps)
-    path = directory / "checkpoints" / f"model_{steps}_steps.zip"
-    _save(model, model.get_env(), path, directory / "checkpoints" / f"vecnormalize_{steps}_steps.pkl", record)
-    if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
-        from eval.atomic import atomic_path
-
-        with atomic_path(directory / "checkpoints" / "replay_buffer.pkl") as tmp:
-            model.save_replay_buffer(tmp)
-    return path
+    def _on_step(self) -> bool:
+        if self._freq and self.num_timesteps >= self._next:
+            save_checkpoint(self.model, self._directory, self._record)
+            prune_checkpoints(self._directory, self._keep)
+            self._next += self._freq
+        return True
 
 
 def train(
@@ -237,9 +171,6 @@ def _train(
     stop: Any,
     keep_checkpoints: int,
 ) -> Path:
-    import torch
-    from stable_baselines3.common.callbacks import CallbackList
-
     torch.set_num_threads(1)
     prepare_output_dir(out, option="out")  # a named error now, not an OSError at the first save
     algo_cls = algorithm_class(cfg.algo)
@@ -285,7 +216,7 @@ def _train(
 
     remaining = cfg.n_timesteps - done_steps
     if remaining > 0:
-        checkpoints = _Checkpoints.make(cfg.checkpoint_freq, out, record, keep_checkpoints)
+        checkpoints = _Checkpoints(cfg.checkpoint_freq, out, record, keep_checkpoints)
         cb = CallbackList([checkpoints, *(callbacks or []), stop_callback(stop)])
         try:
             model.learn(
@@ -302,7 +233,7 @@ def _train(
     if stop.requested and model.num_timesteps < cfg.n_timesteps:
         _interrupted(model, out, stop, record, segment)
     save_checkpoint(model, out, record)
-    _save(model, venv, out / "model.zip", out / "vecnormalize.pkl", record)
+    save_model(model, venv, out / "model.zip", out / "vecnormalize.pkl", record)
     _end_segment(out, model, segment)
     wall, cpu, trained = totals(out)  # every segment: the first start and each --resume
     run = {
@@ -324,8 +255,6 @@ def _train(
     }
     write_json_atomic(out / "run.json", run)
     venv.close()
-    from train.curve import plot_training_curve
-
     plot_training_curve(out)
     return out / "model.zip"
 
@@ -385,8 +314,6 @@ def _main(argv: list[str] | None) -> int:
         print(f"segway-train: error: {exc}", file=sys.stderr)
         return 2
     command = shlex.join(["segway-train", *(argv if argv is not None else sys.argv[1:])])
-    from train.callbacks import evaluator_callbacks
-
     try:
         path = train(
             cfg,

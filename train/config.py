@@ -29,7 +29,7 @@ from typing import Any
 
 import yaml
 
-from agents.sb3_agent import ALGORITHMS, algorithm_class
+from agents.algorithms import ALGORITHMS, algorithm_class, on_policy
 from train.hyperparam_checks import (
     HyperparameterError,
     HyperparameterTypeError,
@@ -138,7 +138,7 @@ class TrainConfig:
             raise ValueError(f"policy_kwargs.activation_fn must be one of {_ACTIVATIONS}, got {act!r}")
         resolve_hyperparams(self.algo, self.hyperparams)  # validates names, types, ranges and schedules
         batch, steps = self.hyperparams.get("batch_size"), self.hyperparams.get("n_steps")
-        if self.algo in ("ppo", "recurrent_ppo") and batch is not None and steps is not None:
+        if on_policy(self.algo) and batch is not None and steps is not None:
             if int(batch) > int(steps) * self.n_envs:
                 raise HyperparameterError(
                     f"batch_size ({batch}) must be <= n_steps x n_envs ({steps} x {self.n_envs}), the rollout it is "

@@ -21,6 +21,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from agents.algorithms import on_policy
+
 __all__ = [
     "HyperparameterError",
     "HyperparameterTypeError",
@@ -124,14 +126,13 @@ _RULES: dict[str, _Rule] = {
     "target_noise_clip": _real(0.0),
     "stats_window_size": _int(1),
 }
-_PPO_FAMILY = ("ppo", "recurrent_ppo")
 
 
 def _rule(algo: str, name: str) -> _Rule | None:
     if name == "batch_size":  # PPO normalises advantages over a minibatch: SB3 asserts batch_size > 1
-        return _int(2) if algo in _PPO_FAMILY else _int(1)
+        return _int(2) if on_policy(algo) else _int(1)
     if name == "ent_coef":
-        if algo in _PPO_FAMILY:
+        if on_policy(algo):
             return _real(0.0)
         return _Rule("real", 0.0, text="a number >= 0, 'auto' or 'auto_<initial value>'")
     if name == "train_freq":

@@ -24,24 +24,35 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
+from agents.sb3_agent import SB3Agent
+from agents.zoo import ZOO_DIR
+from eval.leaderboard import run_leaderboard
+from eval.scenarios import SCENARIO_NAMES
+from segway_env.formulation import BASE_IDS
 from train.artefacts import write_json_atomic
+from train.curve import training_fall_rate
+from train.export import (
+    copy_checkpoint,
+    copy_files,
+    median_seed,
+    plot_seed_curves,
+    seed_folders,
+    write_evaluation,
+    write_seeds,
+)
+from train.validation import checkpoint_agent, select_checkpoint, select_v1_checkpoint
 
-__all__ = ["main", "median_seed", "plot_seed_curves", "ship"]
+__all__ = ["export_run", "main", "ship"]
 
 _FILES = ("run.json", "config.yaml")
-
-
-def median_seed(scores: dict[str, float]) -> str:
-    """The run whose score is the median (the lower middle for an even count)."""
-    if not scores:
-        raise ValueError("median_seed needs at least one run")
-    ranked = sorted(scores, key=lambda k: (scores[k], k))
-    return ranked[(len(ranked) - 1) // 2]
+#: How ``selection.json`` names the validation seeds (one constant for every trainer).
+_SEED_RULE = "seeds from segway_env.randomisation.VALIDATION_SEED"
+#: What a single-seed run's export copies beside the model, when the run has it.
+_RUN_FILES = ("run.json", "config.yaml", "training_curve.png", "evaluations.json")
 
 
 def _wall_minutes(run_dir: Path, checkpoint: Path) -> float:
@@ -55,41 +66,6 @@ def _wall_minutes(run_dir: Path, checkpoint: Path) -> float:
     return (checkpoint.stat().st_mtime - min(starts)) / 60.0
 
 
-def plot_seed_curves(
-    curves: dict[str, list[dict[str, Any]]],
-    target: Path,
-    title: str,
-    ylabel: str = "validation return (-v1 suite)",
-    time_label: str = "wall-clock minutes (1 torch thread, nice 10, shared 2-core machine)",
-) -> Path:
-    """Validation score (``mean_return``) of every seed against env steps and against time (``wall_minutes``)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from eval.atomic import atomic_path
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for label, rows in sorted(curves.items()):
-        steps = [r["timesteps"] for r in rows]
-        ret = [r["mean_return"] for r in rows]
-        axes[0].plot(steps, ret, "o-", ms=3, label=label)
-        axes[1].plot([r["wall_minutes"] for r in rows], ret, "o-", ms=3, label=label)
-    axes[0].set_xlabel("environment steps")
-    axes[1].set_xlabel(time_label)
-    for ax in axes:
-        ax.set_ylabel(ylabel)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    with atomic_path(target) as tmp:
-        fig.savefig(tmp, format="png", dpi=100)
-    plt.close(fig)
-    return target
-
-
 def ship(
     name: str,
     runs: list[Path],
@@ -100,14 +76,6 @@ def ship(
     first: int = 0,
 ) -> dict[str, Any]:
     """Select, rank, export and score (the module docstring); returns what ``seeds.json`` holds."""
-    from agents.sb3_agent import SB3Agent
-    from eval.leaderboard import run_leaderboard
-    from segway_env.formulation import BASE_IDS
-    from train.curve import training_fall_rate
-    from train.select import checkpoint_agent
-    from train.validation import select_v1_checkpoint
-    from train.zoo import copy_checkpoint, write_evaluation
-
     chosen: dict[str, dict[str, Any]] = {}
     curves: dict[str, list[dict[str, Any]]] = {}
     for run_dir in runs:
@@ -137,15 +105,11 @@ def ship(
     # The shipped seed's chosen checkpoint is the entry; the other seeds' go to seeds/seed<k>/, loaded as the
     # entry's seed_variants and scored by the board beside it.
     target = zoo_dir / name
-    target.mkdir(parents=True, exist_ok=True)
-    shutil.rmtree(target / "seeds", ignore_errors=True)
+    folders = seed_folders(target, {label: int(entry["run"]["seed"]) for label, entry in chosen.items()}, shipped)
     copied = {}
     for label, entry in chosen.items():
-        dest = target if label == shipped else target / "seeds" / label.replace(" ", "")
-        dest.mkdir(parents=True, exist_ok=True)
-        for file in _FILES:
-            shutil.copy2(Path(entry["run_dir"]) / file, dest / file)
-        copied[label] = copy_checkpoint(entry["best"], dest)
+        copy_files(Path(entry["run_dir"]), folders[label], _FILES)
+        copied[label] = copy_checkpoint(entry["best"], folders[label])
     info, steps = chosen[shipped], copied[shipped]
     run = info["run"]
     write_json_atomic(
@@ -153,8 +117,8 @@ def ship(
         {
             "selected_timesteps": steps,
             "trained_timesteps": run["timesteps"],
-            "rule": "best mean return on the -v1 validation suite (train.validation, seeds from "
-            "segway_env.randomisation.VALIDATION_SEED); shipped seed = median seed by that return",
+            "rule": f"best mean return on the -v1 validation suite (train.validation, {_SEED_RULE}); "
+            "shipped seed = median seed by that return",
             "checkpoints": [{k: v for k, v in r.items() if k != "path"} for r in info["checkpoints"]],
         },
     )
@@ -175,8 +139,6 @@ def ship(
                 formulation=entry["run"]["env_id"],
             )
         )
-    from eval.scenarios import SCENARIO_NAMES
-
     board = run_leaderboard(
         agents, scenarios or SCENARIO_NAMES, episodes=board_episodes, frequency=False, progress=False
     )
@@ -194,10 +156,38 @@ def ship(
         }
         for label, entry in chosen.items()
     }
-    document = {"shipped": shipped, "seeds": seeds, "mrac": rows.get("mrac"), "manifest": board.document["manifest"]}
-    write_json_atomic(target / "seeds.json", document)
-    write_evaluation(target, {**rows[f"{name} ({shipped})"], "agent": name}, steps, board)
-    return document
+    return write_seeds(target, name, shipped, seeds, board, steps)
+
+
+def export_run(
+    run_dir: Path, name: str, zoo_dir: Path = ZOO_DIR, episodes: int | None = None, validation_episodes: int = 10
+) -> Path:
+    """Copy one finished ``segway-train`` run into ``zoo_dir/name`` and write its ``evaluation.json``.
+
+    The shipped model is the checkpoint with the best return on validation episodes of the
+    training distribution (:func:`train.validation.select_checkpoint`; ``selection.json`` lists
+    every checkpoint's return). ``episodes`` overrides the scenarios' seeds per condition (tests
+    use 1; the zoo uses the defaults).
+    """
+    if not (run_dir / "run.json").is_file():
+        raise FileNotFoundError(f"{run_dir} holds no finished run (no run.json); train it first")
+    run = json.loads((run_dir / "run.json").read_text())
+    target = zoo_dir / name
+    target.mkdir(parents=True, exist_ok=True)
+    copy_files(run_dir, target, [file for file in _RUN_FILES if (run_dir / file).is_file()])
+    best, table = select_checkpoint(
+        run_dir, run["algo"], run["env_id"], int(run.get("history", 0)), validation_episodes
+    )
+    steps = copy_checkpoint(best, target)
+    write_json_atomic(
+        target / "selection.json",
+        {"selected_timesteps": steps, "trained_timesteps": run["timesteps"], "rule": "best validation return "
+         f"(training distribution, {_SEED_RULE})", "checkpoints": table},
+    )  # fmt: skip
+    board = run_leaderboard([SB3Agent.load(target, name=name)], episodes=episodes, frequency=False, progress=False)
+    rows = {row["agent"]: row for row in board.document["rows"]}
+    write_evaluation(target, rows[name], steps, board)
+    return target
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -209,8 +199,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--first", type=int, default=0, help="score only checkpoints of this many steps or more")
     p.add_argument("--board-episodes", type=int, help="seeds per condition on the board (default: the scenarios')")
     args = p.parse_args(argv)
-    from agents.zoo import ZOO_DIR
-
     missing = [str(r) for r in args.runs if not (r / "run.json").is_file()]
     if missing:
         print(f"train.ship: error: no finished run (run.json) in {missing}", file=sys.stderr)

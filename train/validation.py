@@ -1,33 +1,115 @@
-"""Checkpoint selection for ``-v1`` runs on a validation suite of the board's families, never the benchmark.
+"""Checkpoint selection on validation episodes drawn from the *training* distribution, never the benchmark.
 
-The suite is ``episodes`` episodes of the domain-randomised env (``gym.make(id, randomise=True)``,
-:mod:`segway_env.randomisation`: every disturbance family, rider masses 40–160 kg, training
-references, large initial tilts) reset with seeds :data:`segway_env.randomisation.VALIDATION_SEED`
-``+ i``, which no evaluator scenario (seeds 10 000–199 999), no ``-v0`` validation
-(:data:`train.select.VALIDATION_SEED` ``+ i``) and no training episode (child seeds ``≥ 2**40``)
-uses. A checkpoint's score is its mean ``-v1`` return there (deterministic actions); the shipped
-checkpoint is the best one, and a recipe's seeds are ranked by the same score.
+Off-policy learners on this task are not monotone, so, as SB3's ``EvalCallback`` keeps its
+``best_model``, a run's checkpoints are compared on validation episodes with deterministic actions
+and the best one is the run's agent. Every validation episode is reset with a seed
+:data:`segway_env.randomisation.VALIDATION_SEED` ``+ i``, which no evaluator scenario (seeds 10 000–199 999)
+and no training episode (child seeds ``≥ 2**40``) uses; the benchmark's scenarios play no part in
+the choice, so the leaderboard's numbers are not tuned on themselves. Two suites share that seed:
+
+- :func:`validation_return`: episodes of the agent's own env (``-v0`` ids: random references,
+  rider masses 60–140 kg); a single-seed ``segway-train`` run's choice (:func:`select_checkpoint`);
+- :func:`validation_suite`: the domain-randomised ``-v1`` env (``gym.make(id, randomise=True)``,
+  :mod:`segway_env.randomisation`: every disturbance family, rider masses 40–160 kg, training
+  references, large initial tilts); a ``train.ship`` recipe's choice (:func:`select_v1_checkpoint`),
+  whose seeds are ranked by the same score.
 """
 
 from __future__ import annotations
 
+import pickle
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from numpy.typing import NDArray
 
+import segway_env  # noqa: F401 - registers the ids
+from agents.algorithms import algorithm_class
+from agents.sb3_agent import SB3Agent
 from segway_env.randomisation import VALIDATION_SEED
-from train.select import checkpoint_agent, play_episodes
+from train.checkpoints import list_checkpoints, statistics_of
 
-__all__ = ["select_v1_checkpoint", "validation_suite"]
+__all__ = [
+    "VALIDATION_SEED",
+    "checkpoint_agent",
+    "play_episodes",
+    "select_checkpoint",
+    "select_v1_checkpoint",
+    "validation_return",
+    "validation_suite",
+]
+
+
+def checkpoint_agent(zip_path: Path, algo: str, env_id: str, history: int) -> SB3Agent:
+    """The agent of one checkpoint ``model_<steps>_steps.zip`` with its ``vecnormalize_<steps>_steps.pkl``."""
+    vn_path = statistics_of(zip_path)  # a ValueError for a file not named as a checkpoint
+    model = algorithm_class(algo).load(zip_path, device="cpu")
+    normalizer = None
+    if vn_path.is_file():
+        with vn_path.open("rb") as fh:
+            normalizer = pickle.load(fh)
+        normalizer.training = False
+        normalizer.norm_reward = False
+    return SB3Agent(model, env_id, normalizer, name=zip_path.stem, history=history)
+
+
+def play_episodes(agent: Any, envs: list[Any], obs: NDArray[Any]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Step the already reset ``envs`` (first observations ``obs``) to their ends with ``agent``, batched.
+
+    Returns every episode's undiscounted return and whether it terminated (fell or left the track).
+    """
+    n = len(envs)
+    totals = np.zeros(n)
+    fell = np.zeros(n, dtype=bool)
+    active = np.ones(n, dtype=bool)
+    state, start = None, np.ones(n, dtype=bool)  # a history agent keeps its history in state
+    while active.any():
+        action, state = agent.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.zeros(n, dtype=bool)
+        for i in np.flatnonzero(active):
+            o, r, terminated, truncated, _ = envs[i].step(action[i])
+            obs[i] = o
+            totals[i] += float(r)
+            fell[i] = bool(terminated)
+            active[i] = not (terminated or truncated)
+    return totals, fell
+
+
+def _checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
+    found = list_checkpoints(run_dir)
+    if not found:
+        raise FileNotFoundError(f"{run_dir / 'checkpoints'} holds no checkpoint to select from")
+    return found
+
+
+def validation_return(agent: Any, episodes: int = 10, seed: int = VALIDATION_SEED) -> float:
+    """Mean undiscounted return of ``agent`` over ``episodes`` episodes of its own env, batched."""
+    envs = [gym.make(agent.env_id) for _ in range(episodes)]
+    obs = np.stack([env.reset(seed=seed + i)[0] for i, env in enumerate(envs)])
+    totals, _ = play_episodes(agent, envs, obs)
+    return float(totals.mean())
+
+
+def select_checkpoint(
+    run_dir: Path, algo: str, env_id: str, history: int, episodes: int = 10
+) -> tuple[Path, list[dict[str, float]]]:
+    """The checkpoint of ``run_dir`` with the best validation return, and every checkpoint's return."""
+    found = _checkpoints(run_dir)
+    table = [
+        {
+            "timesteps": steps,
+            "validation_return": validation_return(checkpoint_agent(path, algo, env_id, history), episodes),
+        }
+        for steps, path in found
+    ]
+    best = max(range(len(found)), key=lambda i: table[i]["validation_return"])
+    return found[best][1], table
 
 
 def validation_suite(agent: Any, env_id: str, episodes: int = 40, seed: int = VALIDATION_SEED) -> dict[str, Any]:
-    """Mean return, fall rate and per-family mean return of ``agent`` (observing ``env_id``) on the suite."""
-    import gymnasium as gym
-
-    import segway_env  # noqa: F401 - registers the ids
-
+    """Mean return, fall rate and per-family mean return of ``agent`` (observing ``env_id``) on the ``-v1`` suite."""
     if not (isinstance(episodes, int) and episodes >= 1):
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     history = int(getattr(agent, "history", 0))
@@ -60,13 +142,7 @@ def select_v1_checkpoint(
 
     The last checkpoint is always scored, so ``first`` beyond it still gives one candidate.
     """
-    from train.cli import _CKPT
-
-    found = sorted(
-        (int(m.group(1)), p) for p in (run_dir / "checkpoints").glob("model_*_steps.zip") if (m := _CKPT.search(p.name))
-    )
-    if not found:
-        raise FileNotFoundError(f"{run_dir / 'checkpoints'} holds no checkpoint to select from")
+    found = _checkpoints(run_dir)
     picked = [(steps, path) for steps, path in found if steps >= first] or found[-1:]
     table = []
     for steps, path in picked:

@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from sweep_helpers import TINY
 
 from sweep.trials import read_trial
-from train.cli import latest_checkpoint
+from train.checkpoints import latest_checkpoint
 
 ROOT = Path(__file__).resolve().parents[2]
 

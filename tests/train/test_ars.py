@@ -11,16 +11,13 @@ import pytest
 from agents.linear_policy import LinearPolicyAgent, position_entries
 from eval.scenarios import SEED_BASE
 from segway_env.randomisation import CHILD_SEED_OFFSET, VALIDATION_SEED
-from train.ars import (
-    BOARD_FAMILY_SHARES,
-    CHECKPOINT_FILE,
-    ARSConfig,
-    draw_scenario,
-    episode_objective,
-    main,
-    ship_ars,
-    train_ars,
-)
+from train.ars.cli import build_parser, config_from_args, main
+from train.ars.config import BOARD_FAMILY_SHARES, ARSConfig, episode_objective
+from train.ars.episodes import draw_scenario
+from train.ars.search import train_ars
+from train.ars.ship import ship_ars
+from train.ars.state import CHECKPOINT_FILE
+from train.zoo import ZOO
 
 TINY = ARSConfig(iterations=2, n_delta=2, n_top=1, episodes=2, validation_episodes=3, validate_every=1)
 
@@ -176,3 +173,19 @@ def test_the_cli_refuses_to_overwrite_an_interrupted_run(tmp_path: Path, capsys:
     assert "pass --resume" in capsys.readouterr().err
     assert main([*args, "--resume"]) == 0
     assert (tmp_path / "seed0" / "run.json").is_file() and not (tmp_path / "seed0" / CHECKPOINT_FILE).exists()
+
+
+@pytest.mark.parametrize(
+    ("entry", "options"),
+    [
+        ("ars-linear", []),
+        ("ars-filter", ["--measured", "--filters", "0.02", "0.05"]),
+    ],
+)
+def test_the_zoo_recipe_is_the_command_line_recipe_md_gives(entry: str, options: list[str]) -> None:
+    """train.zoo calls the search with a config; it is the one ``python -m train.ars`` builds from RECIPE.md's options."""
+    recipe = ["--iterations", "80", "--episodes", "32", "--directions", "16", "--top", "8", "--anneal", "0.2"]
+    recipe += ["--validation-episodes", "96", "--no-position-feedback", *options, "--out", "unused"]
+    zoo = {e.name: e for e in ZOO}[entry]
+    assert zoo.ars == config_from_args(build_parser().parse_args(recipe))
+    assert zoo.seeds == (0, 1, 2)

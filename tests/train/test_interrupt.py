@@ -26,7 +26,8 @@ import segway_env
 from segway_env import kernel
 from train import callbacks as train_callbacks
 from train import cli
-from train.cli import latest_checkpoint, train
+from train.checkpoints import latest_checkpoint
+from train.cli import train
 from train.config import TrainConfig, load_config
 from train.interrupt import deferred_interrupts
 

@@ -17,7 +17,8 @@ from segway_env import StepReference
 from segway_env.formulation import v1_features
 from train.cli import train
 from train.config import load_config
-from train.ship import median_seed, ship
+from train.export import median_seed
+from train.ship import ship
 from train.validation import validation_suite
 
 
@@ -59,7 +60,7 @@ def test_bad_formulation_pairing_is_named(runs: list[Path]) -> None:
 
 
 def test_validation_suite_is_deterministic_and_covers_families(runs: list[Path]) -> None:
-    from train.select import checkpoint_agent
+    from train.validation import checkpoint_agent
 
     ckpt = sorted((runs[0] / "checkpoints").glob("model_*_steps.zip"))[-1]
     agent = checkpoint_agent(ckpt, "sac", "Segway-v1", 0)

@@ -11,7 +11,8 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from agents import SB3Agent
-from train.cli import latest_checkpoint, main, train
+from train.checkpoints import latest_checkpoint
+from train.cli import main, train
 from train.config import TrainConfig, load_config, parse_overrides
 
 SMOKE = {
@@ -166,11 +167,12 @@ def test_parse_overrides() -> None:
 
 def test_zoo_export_writes_a_loadable_entry_with_its_evaluation(tmp_path: Path) -> None:
     from agents.zoo import ZOO_DIR
-    from train.zoo import ZOO, export
+    from train.ship import export_run
+    from train.zoo import ZOO
 
     run = tmp_path / "run"
     train(_smoke_config("ppo", steps=128), run, seed=0, progress_bar=False)
-    entry = export(run, "smoke", zoo_dir=tmp_path / "zoo", episodes=1, validation_episodes=2)
+    entry = export_run(run, "smoke", zoo_dir=tmp_path / "zoo", episodes=1, validation_episodes=2)
     for name in ("model.zip", "vecnormalize.pkl", "run.json", "config.yaml", "training_curve.png", "evaluation.json"):
         assert (entry / name).is_file(), name
     selection = json.loads((entry / "selection.json").read_text())
