@@ -8,12 +8,10 @@ import sys
 import time
 from collections.abc import Sequence
 
+from benchmarks.external import LeaderboardResult, machine_info, measure_compile, measure_leaderboard
 from benchmarks.mpc import MPCSolveResult, large_tilt_scenario, measure_mpc
 from benchmarks.report import Results, render, write_atomic
 from benchmarks.suite import (
-    machine_info,
-    measure_compile,
-    measure_leaderboard,
     measure_resets,
     measure_single,
     measure_under_load,
@@ -77,8 +75,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             measure_mpc(large_tilt_scenario()),
         )
     if args.no_leaderboard:
-        from benchmarks.suite import LeaderboardResult
-
         board = LeaderboardResult(None, "skipped (--no-leaderboard)")
     else:
         log("segway-leaderboard")

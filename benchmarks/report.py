@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from benchmarks.external import LeaderboardResult
 from benchmarks.mpc import MPCSolveResult
 from benchmarks.suite import (
     LOAD_NAMES,
@@ -16,7 +17,6 @@ from benchmarks.suite import (
     SCALAR_NAME,
     SINGLE_IDS,
     VECTOR_NAMES,
-    LeaderboardResult,
     LoadResult,
     ResetResult,
     SingleResult,

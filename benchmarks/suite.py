@@ -1,6 +1,8 @@
-"""The measurements: single-env step time, vector-env throughput, kernel compile time, leaderboard wall time.
+"""The in-process measurements: single-env step time, vector-env throughput, resets, throughput under load.
 
-Training throughput (PPO, SAC) is :mod:`benchmarks.training`.
+Training throughput (PPO, SAC) is :mod:`benchmarks.training`; kernel compile time, the
+leaderboard's wall time and the machine description are :mod:`benchmarks.external`; the shared
+helpers :mod:`benchmarks.timing`.
 
 Every function returns plain numbers; :mod:`benchmarks.report` turns them into the table.
 Actions are drawn from seeded generators before the clock starts; each figure is the median of
@@ -11,35 +13,25 @@ starts), which cancels most of the drift of a shared machine.
 from __future__ import annotations
 
 import os
-import re
-import shutil
-import statistics
 import subprocess
 import sys
-import tempfile
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from numpy.typing import NDArray
 
 import segway_env  # noqa: F401 - registers the ids
-from segway_env.dynamics import linearize
+from benchmarks.timing import check_positive_int, lqr_gain, median_of_rounds
 
 __all__ = [
     "LOAD_NAMES",
-    "LeaderboardResult",
     "LoadResult",
     "ResetResult",
     "SingleResult",
     "VectorResult",
-    "lqr_gain",
-    "machine_info",
-    "measure_compile",
-    "measure_leaderboard",
     "measure_resets",
     "measure_single",
     "measure_under_load",
@@ -47,40 +39,6 @@ __all__ = [
 ]
 
 SINGLE_IDS = ("CartPole-v1", "Pendulum-v1", "Segway-v0", "SegwayMeasured-v0")
-
-
-def _check_positive_int(name: str, value: int) -> int:
-    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
-        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-    return value
-
-
-def _median_of_rounds(rounds: int, contenders: Mapping[str, Callable[[], float]]) -> dict[str, float]:
-    """Run each contender once per round, interleaved; return the median of each one's results."""
-    samples: dict[str, list[float]] = {name: [] for name in contenders}
-    for _ in range(rounds):
-        for name, run in contenders.items():
-            samples[name].append(run())
-    return {name: statistics.median(values) for name, values in samples.items()}
-
-
-def lqr_gain() -> NDArray[np.float64]:
-    """LQR gain on the normalised action for the env's own cost weights (nominal 100 kg rider).
-
-    ``a = −K [x − r, ẋ − ṙ, θ, θ̇]``: a stabilising policy, so that episodes last their full
-    1000 steps and a benchmark measures stepping rather than resets.
-    """
-    import control
-
-    from segway_env import CostWeights
-
-    weights = CostWeights()
-    a_mat, b_mat = linearize()
-    max_force = 500.0
-    gain, _, _ = control.lqr(a_mat, b_mat, weights.state_matrix, weights.input_matrix(max_force))
-    # K acts on the force in N; the action is F / max_force
-    result: NDArray[np.float64] = np.asarray(gain, dtype=np.float64)[0] / max_force
-    return result
 
 
 # ---------------------------------------------------------------------- single env
@@ -122,11 +80,11 @@ def measure_single(steps: int = 4000, rounds: int = 5, seed: int = 0) -> SingleR
     Random actions from the seeded action space; an episode that ends is reset inside the loop,
     so resets are part of the figure (a few % for every env here).
     """
-    _check_positive_int("steps", steps)
-    _check_positive_int("rounds", rounds)
+    check_positive_int("steps", steps)
+    check_positive_int("rounds", rounds)
     runners = {env_id: _single_runner(env_id, steps, seed) for env_id in SINGLE_IDS}
     runners.update(_physics_runners(steps))
-    return SingleResult(_median_of_rounds(rounds, runners), steps, rounds)
+    return SingleResult(median_of_rounds(rounds, runners), steps, rounds)
 
 
 #: Names of the physics-only contenders of :func:`measure_single`.
@@ -301,8 +259,8 @@ def measure_vector(
     import numba
 
     for name, value in (("env_steps", env_steps), ("sync_env_steps", sync_env_steps), ("rounds", rounds)):
-        _check_positive_int(name, value)
-    sizes = tuple(_check_positive_int("sizes[i]", n) for n in sizes)
+        check_positive_int(name, value)
+    sizes = tuple(check_positive_int("sizes[i]", n) for n in sizes)
     every = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
     sps: dict[str, dict[int, float | None]] = {name: {} for name in VECTOR_NAMES}
     for n in sizes:
@@ -318,7 +276,7 @@ def measure_vector(
             sync: _sync_vector_runner(n, _steps_for(n, sync_env_steps, least=1), seed),
             alone: _kernel_runner(n, steps, seed),
         }
-        for name, rate in _median_of_rounds(rounds, contenders).items():
+        for name, rate in median_of_rounds(rounds, contenders).items():
             sps[name][n] = rate
     return VectorResult(sizes, sps, rounds, threads=every)
 
@@ -346,8 +304,8 @@ def measure_resets(num_envs: int = 4096, steps: int = 600, seed: int = 0) -> Res
     The env's ``_start`` (draws, install, reset observation and cost) is wrapped by a timer on
     the instance; rows reset per step are counted from the ``terminated | truncated`` flags.
     """
-    _check_positive_int("num_envs", num_envs)
-    _check_positive_int("steps", steps)
+    check_positive_int("num_envs", num_envs)
+    check_positive_int("steps", steps)
     envs: Any = gym.make_vec("Segway-v0", num_envs=num_envs, threads=1).unwrapped
     envs.reset(seed=seed)
     rng = np.random.default_rng(seed)
@@ -396,7 +354,7 @@ def measure_under_load(num_envs: int = 4096, env_steps: int = 400_000, rounds: i
     """
     import numba
 
-    _check_positive_int("num_envs", num_envs)
+    check_positive_int("num_envs", num_envs)
     steps = _steps_for(num_envs, env_steps, least=30)
     every = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
     cart, auto, one, every_name = LOAD_NAMES
@@ -412,7 +370,7 @@ def measure_under_load(num_envs: int = 4096, env_steps: int = 400_000, rounds: i
         time.sleep(1.0)
         for run in contenders.values():  # let "auto" see the busy machine before the clock runs
             run()
-        sps = _median_of_rounds(rounds, contenders)
+        sps = median_of_rounds(rounds, contenders)
         load = "/".join(f"{v:.2f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
     finally:
         for proc in busy:
@@ -420,93 +378,3 @@ def measure_under_load(num_envs: int = 4096, env_steps: int = 400_000, rounds: i
         for proc in busy:
             proc.wait(timeout=10)
     return LoadResult(num_envs, cores, load, sps, rounds)
-
-
-# ---------------------------------------------------------------------- compile time
-def measure_compile() -> dict[str, float | None]:
-    """Seconds to compile the kernel in a fresh process with an empty numba cache, then to load the cache.
-
-    Both in subprocesses (``NUMBA_CACHE_DIR`` a temporary folder), so no other figure includes them.
-    """
-    code = "import time; t = time.perf_counter(); from segway_env import kernel; kernel.warm_up(); print(time.perf_counter() - t)"
-    result: dict[str, float | None] = {}
-    with tempfile.TemporaryDirectory(prefix="segway-numba-") as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        for name in ("compile (empty cache)", "load (cached)"):
-            proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=False)
-            result[name] = float(proc.stdout.split()[-1]) if proc.returncode == 0 and proc.stdout.split() else None
-    return result
-
-
-# ---------------------------------------------------------------------- leaderboard
-@dataclass(frozen=True)
-class LeaderboardResult:
-    """Wall time of ``segway-leaderboard`` (s), or why it was not measured."""
-
-    wall_s: float | None
-    note: str
-    command: tuple[str, ...] = ()
-
-
-def measure_leaderboard(timeout_s: float = 150.0, extra_args: Sequence[str] = ()) -> LeaderboardResult:
-    """Run the full ``segway-leaderboard`` into a temporary folder and time it.
-
-    Looked up on ``PATH`` (then beside the running interpreter) at run time; if it does not exist, or fails, or takes longer than
-    ``timeout_s`` seconds, the result says so instead of a number.
-    """
-    # on PATH, or beside this interpreter (``make bench`` runs .venv/bin/python without activating it)
-    exe = shutil.which("segway-leaderboard") or shutil.which("segway-leaderboard", path=os.path.dirname(sys.executable))
-    if exe is None:
-        return LeaderboardResult(None, "n/a: segway-leaderboard is not installed")
-    with tempfile.TemporaryDirectory(prefix="segway-bench-") as out:
-        command = (exe, "--out", out, "--quiet", *extra_args)
-        start = time.perf_counter()
-        try:
-            proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s, check=False)
-        except subprocess.TimeoutExpired:
-            return LeaderboardResult(None, f"not finished within {timeout_s:.0f} s (stopped)", command)
-        wall = time.perf_counter() - start
-    shown = ("segway-leaderboard", "--out", "<tmp>", "--quiet", *extra_args)
-    if proc.returncode != 0:
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
-        return LeaderboardResult(None, f"failed (exit {proc.returncode}): {tail[0][:120]}", shown)
-    reported = re.search(r"wall time ([0-9.]+) s", proc.stdout)
-    note = f"its own timer: {reported.group(1)} s" if reported else "process wall time"
-    return LeaderboardResult(wall, note, shown)
-
-
-def machine_info() -> dict[str, Any]:
-    """CPU, cores, load, Python and library versions, commit: what a reader needs to weigh the numbers."""
-    import platform
-
-    cpu = platform.processor() or "unknown"
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    versions: dict[str, str] = {}
-    for module in ("numpy", "gymnasium", "stable_baselines3", "torch", "control"):
-        try:
-            versions[module] = __import__(module).__version__
-        except ImportError:
-            versions[module] = "not installed"
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False, timeout=10
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = ""
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "load": os.getloadavg() if hasattr(os, "getloadavg") else None,
-        "platform": platform.platform(),
-        "python": sys.version.split()[0],
-        "versions": versions,
-        "commit": commit or "unknown",
-        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-    }

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from benchmarks.__main__ import main
+from benchmarks.external import measure_leaderboard
 from benchmarks.report import write_atomic
 from benchmarks.suite import (
     RHS_NAME,
@@ -16,12 +17,11 @@ from benchmarks.suite import (
     SCALAR_NAME,
     SINGLE_IDS,
     VECTOR_NAMES,
-    lqr_gain,
-    measure_leaderboard,
     measure_resets,
     measure_single,
     measure_vector,
 )
+from benchmarks.timing import lqr_gain
 
 
 def test_single_and_vector_measurements_cover_every_contender() -> None:

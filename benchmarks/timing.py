@@ -1,0 +1,46 @@
+"""What every measurement of :mod:`benchmarks` shares: argument checks, interleaved rounds, the LQR policy."""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Callable, Mapping
+
+import control
+import numpy as np
+from numpy.typing import NDArray
+
+from segway_env import CostWeights
+from segway_env.dynamics import linearize
+
+__all__ = ["check_positive_int", "lqr_gain", "median_of_rounds"]
+
+
+def check_positive_int(name: str, value: int) -> int:
+    """``value`` if it is an integer >= 1 (not a bool), else a ``ValueError`` naming ``name``."""
+    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return value
+
+
+def median_of_rounds(rounds: int, contenders: Mapping[str, Callable[[], float]]) -> dict[str, float]:
+    """Run each contender once per round, interleaved; return the median of each one's results."""
+    samples: dict[str, list[float]] = {name: [] for name in contenders}
+    for _ in range(rounds):
+        for name, run in contenders.items():
+            samples[name].append(run())
+    return {name: statistics.median(values) for name, values in samples.items()}
+
+
+def lqr_gain() -> NDArray[np.float64]:
+    """LQR gain on the normalised action for the env's own cost weights (nominal 100 kg rider).
+
+    ``a = −K [x − r, ẋ − ṙ, θ, θ̇]``: a stabilising policy, so that episodes last their full
+    1000 steps and a benchmark measures stepping rather than resets.
+    """
+    weights = CostWeights()
+    a_mat, b_mat = linearize()
+    max_force = 500.0
+    gain, _, _ = control.lqr(a_mat, b_mat, weights.state_matrix, weights.input_matrix(max_force))
+    # K acts on the force in N; the action is F / max_force
+    result: NDArray[np.float64] = np.asarray(gain, dtype=np.float64)[0] / max_force
+    return result
