@@ -11,7 +11,7 @@ positions, a fixed linear filter whose output weights are learned. ``scale`` hol
 scales frozen at the end of training. The agent declares the ``-v0`` id,
 so it runs every scenario and backend; a run directory holds ``linear_policy.json``
 (``weights``, ``scale``, ``observe``, ``history``) and ``run.json``; a shipped multi-seed entry
-(:func:`train.ars.ship_ars`) adds the recipe's other seeds as run directories ``seeds/seed<k>/``,
+(:func:`train.ars.ship.ship_ars`) adds the recipe's other seeds as run directories ``seeds/seed<k>/``,
 loaded as :attr:`LinearPolicyAgent.seed_variants` (scored beside it by :mod:`eval.seeds`).
 """
 
@@ -25,7 +25,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from segway_env import DT
+from segway_env import DT, ENV_IDS
 from segway_env.formulation import v1_features
 
 __all__ = ["POLICY_FILE", "LinearPolicyAgent", "check_memory", "feature_dim", "position_entries"]
@@ -93,7 +93,7 @@ class LinearPolicyAgent:
             raise ValueError("weights must be finite and scale finite and > 0")
         self.weights, self.scale, self.observe, self.name, self.history = w, sc, observe, name, history
         self.filters = filters
-        self.env_id = "Segway-v0" if observe == "state" else "SegwayMeasured-v0"
+        self.env_id = next(env_id for env_id, obs in ENV_IDS.items() if obs == observe)
         #: Training seed of this policy and the recipe's other seeds (set by the zoo; see :mod:`eval.seeds`).
         self.seed_label: str | None = None
         #: Env steps and CPU minutes of its training (:func:`agents.budget.training_budget` of ``run.json``).
@@ -129,7 +129,7 @@ class LinearPolicyAgent:
 
     def predict(
         self,
-        observation: NDArray[Any],
+        observation: NDArray[Any] | dict[str, NDArray[Any]],
         state: Any = None,
         episode_start: NDArray[Any] | None = None,
         deterministic: bool = True,

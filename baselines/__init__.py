@@ -17,7 +17,7 @@ the sampled rider mass; each also gives its linear controller as a ``control.Sta
 
 from __future__ import annotations
 
-from baselines._common import MEASURED_OBS_NAMES, STATE_OBS_NAMES
+from baselines._common import MEASURED_OBS_NAMES, OBS_NAMES, STATE_OBS_NAMES
 from baselines.linear import closed_loop, linear_plant
 from baselines.lqr import LQRAgent, LQRFeedForwardAgent, OracleLQRAgent
 from baselines.mpc import MPCAgent
@@ -29,6 +29,7 @@ from baselines.rollout import Episode, rollout, step_metrics
 
 __all__ = [
     "MEASURED_OBS_NAMES",
+    "OBS_NAMES",
     "STATE_OBS_NAMES",
     "Agent",
     "Episode",

@@ -23,6 +23,8 @@ State = tuple[NDArray[Any], ...]
 #: Names of the observation components of ``Segway-v0`` and ``SegwayMeasured-v0``, in order.
 STATE_OBS_NAMES = ("x", "x_dot", "theta", "theta_dot", "r", "r_dot")
 MEASURED_OBS_NAMES = ("y_x", "y_theta", "r", "r_dot")
+#: The names of each observation type's components (their count is the observation's length).
+OBS_NAMES = {"state": STATE_OBS_NAMES, "measured": MEASURED_OBS_NAMES}
 #: Default force scale of the registered envs, N (``a = F / max_force``).
 DEFAULT_MAX_FORCE = 500.0
 

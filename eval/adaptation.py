@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from eval.runner import ScenarioRun, run_scenario
+from eval.runner import NotRun, ScenarioRun, run_scenario
 from eval.scenario import EpisodeSpec
 from eval.scenarios import NOMINAL_MASS
 from eval.scoring import condition_indices
@@ -78,7 +78,7 @@ def _interval(samples: np.ndarray) -> list[float]:
     return [float(np.percentile(samples, 2.5)), float(np.percentile(samples, 97.5))]
 
 
-def adaptation_gain(agent: Any, runs: Mapping[str, ScenarioRun | str]) -> dict[str, Any] | None:
+def adaptation_gain(agent: Any, runs: Mapping[str, ScenarioRun | NotRun]) -> dict[str, Any] | None:
     """Per-condition ``J_frozen / J_adaptive`` on the agent's own runs of :data:`ADAPTATION_SCENARIOS`.
 
     ``None`` for an agent without ``frozen_twin()`` or without any of those runs. The frozen twin

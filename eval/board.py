@@ -25,8 +25,8 @@ from eval.frequency import FrequencyReport
 from eval.metrics import CVAR_ALPHA, FALL_COST_RATE, summarize
 from eval.provenance import git_state, package_versions
 from eval.rare import PRECISION, rare_event_table
-from eval.registry import KINDS, REFERENCE_AGENT, UNSPECIFIED
-from eval.runner import ScenarioRun
+from eval.registry import ENV_IDS, KINDS, REFERENCE_AGENT, UNSPECIFIED
+from eval.runner import NotRun, ScenarioRun
 from eval.scenarios import MASS_GRID, TRAINING_RANGE, Scenario
 from eval.scoring import BOOTSTRAP_SEED, N_BOOTSTRAP, ScoreResult, compare, condition_indices, score_agent
 from eval.seeds import seed_spread
@@ -63,16 +63,16 @@ class AgentResult:
     env_id: str
     #: One of :data:`eval.registry.KINDS`, or :data:`eval.registry.UNSPECIFIED` (:func:`eval.registry.agent_kind`).
     kind: str = UNSPECIFIED
-    runs: dict[str, ScenarioRun | str] = field(default_factory=dict)
+    runs: dict[str, ScenarioRun | NotRun] = field(default_factory=dict)
     #: The runs on the fresh seeds drawn at run time (:mod:`eval.fresh`); empty when not run.
-    fresh_runs: dict[str, ScenarioRun | str] = field(default_factory=dict)
+    fresh_runs: dict[str, ScenarioRun | NotRun] = field(default_factory=dict)
     frequency: FrequencyReport | None = None
     frequency_error: str | None = None
     #: :func:`eval.adaptation.adaptation_gain` of an agent with a frozen twin (MRAC), else ``None``.
     adaptation: dict[str, Any] | None = None
     #: This agent's training-seed label and the runs of its other seeds (:mod:`eval.seeds`), if it has any.
     seed_label: str | None = None
-    seed_runs: dict[str, dict[str, ScenarioRun | str]] = field(default_factory=dict)
+    seed_runs: dict[str, dict[str, ScenarioRun | NotRun]] = field(default_factory=dict)
     #: A learned agent's training budget (:func:`agents.budget.training_budget`), else ``None``.
     training: dict[str, float] | None = None
 
@@ -131,7 +131,7 @@ def manifest(
 ) -> dict[str, Any]:
     """The board's manifest; ``fresh`` describes the fresh-seed draw (:mod:`eval.fresh`), ``None`` if none ran."""
     envs = {}
-    ids = {a.env_id for a in agents} | {"Segway-v0", "SegwayMeasured-v0"}
+    ids = {a.env_id for a in agents} | set(ENV_IDS)
     for env_id in sorted(ids | {s.env_id_for(i) for s in scenarios for i in ids}):
         spec = gym.spec(env_id)
         env: Any = gym.make(env_id, disable_env_checker=True).unwrapped
@@ -193,7 +193,7 @@ def _resolved(order: list[str], scores: dict[str, ScoreResult], key: str) -> lis
     return out
 
 
-def _costs(runs: dict[str, ScenarioRun | str], scenarios: list[Scenario]) -> dict[str, Any]:
+def _costs(runs: dict[str, ScenarioRun | NotRun], scenarios: list[Scenario]) -> dict[str, Any]:
     return {s.name: (r.condition_costs if isinstance(r := runs.get(s.name), ScenarioRun) else None) for s in scenarios}
 
 
@@ -248,7 +248,12 @@ def build_document(agents: list[AgentResult], scenarios: list[Scenario], manifes
         for s in scenarios:
             run = a.runs.get(s.name)
             if not isinstance(run, ScenarioRun):
-                scen[s.name] = {"status": "n/a", "reason": run or "not run", "score": None, "score_ci": None}
+                scen[s.name] = {
+                    "status": "n/a",
+                    "reason": str(run) if run is not None else "not run",
+                    "score": None,
+                    "score_ci": None,
+                }
                 continue
             idx = condition_indices(s.name, s.name, len(run.episodes))
             sc = score.per_scenario.get(s.name)

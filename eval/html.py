@@ -16,6 +16,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from baselines.protocol import Agent
+
 __all__ = ["ANIMATION_SCENARIO", "ANIMATION_SECONDS", "board_html", "write_animations"]
 
 #: Scenario and length (simulated s) of each agent's animation on the page.
@@ -96,7 +98,7 @@ def _table(document: Mapping[str, Any]) -> str:
     return "\n".join(out)
 
 
-def write_animations(agents: Sequence[Any], names: Sequence[str]) -> dict[str, bytes]:
+def write_animations(agents: Sequence[Agent], names: Sequence[str]) -> dict[str, bytes]:
     """A short GIF per agent (``ANIMATION_SCENARIO``, ``ANIMATION_SECONDS``); an agent that fails is left out."""
     from PIL import Image
 

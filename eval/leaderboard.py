@@ -28,7 +28,7 @@ from eval.markdown import board_csv, board_markdown
 from eval.pool import FrequencyOutcome, analyse, analyse_spec, executor, one_torch_thread
 from eval.progress import Progress
 from eval.registry import REFERENCE_AGENT, agent_env_id, agent_kind, agent_name, agent_names, resolve_agent
-from eval.runner import run_batch
+from eval.runner import NotRun, run_batch
 from eval.scenarios import DEFAULT_SCENARIOS, Scenario, get_scenario, scenario_with_episodes
 from eval.seeds import seed_variants
 
@@ -186,8 +186,8 @@ def run_leaderboard(
 
 
 def _failed(outcome: object) -> bool:
-    """A run that ended in an error (a string), not one skipped as not applicable to the agent."""
-    return isinstance(outcome, str) and not outcome.startswith("n/a: scenario")
+    """A run that ended in an error, not one skipped as not applicable to the agent."""
+    return isinstance(outcome, NotRun) and outcome.applicable
 
 
 def failures(board: Board) -> list[str]:

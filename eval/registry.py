@@ -52,7 +52,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from agents.algorithms import ALGOS, PREFIXES
+from baselines import OBS_NAMES
 from baselines.protocol import Agent
+from segway_env import ENV_IDS
 
 __all__ = [
     "ENV_IDS",
@@ -70,11 +73,10 @@ __all__ = [
     "resolve_agent",
 ]
 
-#: The env ids an agent may declare, and the observation type each stands for.
-ENV_IDS: dict[str, str] = {"Segway-v0": "state", "SegwayMeasured-v0": "measured"}
 #: The agent every score is normalised by: ``J(mrac) / J(agent)``.
 REFERENCE_AGENT = "mrac"
-_OBS_DIM_TO_ENV = {6: "Segway-v0", 4: "SegwayMeasured-v0"}
+#: An agent without ``env_id`` is placed by the length of its observation space.
+_OBS_DIM_TO_ENV = {len(OBS_NAMES[observe]): env_id for env_id, observe in ENV_IDS.items()}
 ENTRY_POINT_GROUP = "segway_gym.agents"
 
 
@@ -254,23 +256,13 @@ def _check_agent(agent: Any, source: str) -> Any:
     return agent
 
 
-#: ``segway-eval --agent ALGO:path.zip`` prefixes and the algorithm each names.
-_PREFIXES = {
-    "ppo": "ppo",
-    "sac": "sac",
-    "td3": "td3",
-    "recurrentppo": "recurrent_ppo",
-    "recurrent_ppo": "recurrent_ppo",
-}
-
-
 def _load_sb3(spec: str) -> Any:
     """A model file, self-contained (:mod:`agents.bundle`) or with its run folder's statistics beside it."""
     prefix, sep, path_str = spec.partition(":")
     if not sep or len(prefix) < 2:  # no prefix (a Windows drive letter is not one)
         prefix, path_str = "", spec
-    elif prefix.lower() not in _PREFIXES:
-        raise ValueError(f"--agent {spec!r}: unknown algorithm prefix {prefix!r}; use one of {sorted(_PREFIXES)}")
+    elif prefix.lower() not in PREFIXES:
+        raise ValueError(f"--agent {spec!r}: unknown algorithm prefix {prefix!r}; use one of {sorted(PREFIXES)}")
     path = Path(path_str)
     if not path.is_file():
         raise FileNotFoundError(f"SB3 model file {str(path)!r} does not exist; check the path passed to --agent")
@@ -278,10 +270,10 @@ def _load_sb3(spec: str) -> Any:
     from agents.sb3_agent import AgentLoadError, SB3Agent, model_algorithm, run_directory_of
 
     written_by = model_algorithm(path)  # also refuses a truncated or corrupt file, by name
-    if prefix and written_by is not None and _PREFIXES[prefix.lower()] != written_by:
+    if prefix and written_by is not None and PREFIXES[prefix.lower()] != written_by:
         raise AgentLoadError(
-            f"--agent {spec!r}: the prefix says {_PREFIXES[prefix.lower()]!r}, but {path} was written by "
-            f"{written_by!r}; drop the prefix or write {written_by.replace('_', '')}:{path}"
+            f"--agent {spec!r}: the prefix says {PREFIXES[prefix.lower()]!r}, but {path} was written by "
+            f"{written_by!r}; drop the prefix or write {ALGOS[written_by].prefixes[0]}:{path}"
         )
     if bundled_run(path) is not None:  # self-contained: its own record and statistics
         return load_bundled(path, name=_file_label(path))

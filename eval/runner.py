@@ -20,6 +20,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 import segway_env
+from baselines import OBS_NAMES
+from baselines.protocol import Agent
 from eval.envgroups import EnvGroup, SingleEnvs, VectorEnvRows, group_key, make_env
 from eval.metrics import Trajectory, episode_metrics
 from eval.registry import ENV_IDS, agent_env_id, agent_name
@@ -30,11 +32,26 @@ FloatArray = NDArray[np.float64]
 ObsArray = NDArray[np.float32]
 BoolArray = NDArray[np.bool_]
 
-__all__ = ["EpisodeResult", "ScenarioNotApplicable", "ScenarioRun", "make_env", "run_batch", "run_scenario"]
+__all__ = ["EpisodeResult", "NotRun", "ScenarioNotApplicable", "ScenarioRun", "make_env", "run_batch", "run_scenario"]
 
 
 class ScenarioNotApplicable(ValueError):
     """The agent cannot run this scenario (its observation type is not supported); shown as "n/a"."""
+
+
+@dataclass(frozen=True)
+class NotRun:
+    """Why an agent has no run of a scenario; the board shows it as ``n/a`` with ``str(self)`` as the reason.
+
+    ``applicable=False``: the scenario does not support the agent's observation type, a skip and
+    not a failure; otherwise ``reason`` is the error its run stopped on.
+    """
+
+    reason: str
+    applicable: bool = True
+
+    def __str__(self) -> str:
+        return f"n/a: {self.reason}"
 
 
 @dataclass(frozen=True)
@@ -186,11 +203,11 @@ def _actions(agent: Any, obs: ObsArray, state: Any, start: BoolArray, active: Bo
 
 
 def _jobs(
-    agents: Sequence[Any],
+    agents: Sequence[Agent],
     env_ids: list[str],
     scenarios: Sequence[Scenario],
     episodes: Sequence[EpisodeSpec] | None,
-    results: list[dict[str, ScenarioRun | str]],
+    results: list[dict[str, ScenarioRun | NotRun]],
     raise_errors: bool,
     pairs: Callable[[int, Scenario], bool] | None = None,
 ) -> list[_Job]:
@@ -207,7 +224,7 @@ def _jobs(
                 )
                 if raise_errors:
                     raise exc
-                results[i][scen.name] = f"n/a: {exc}"
+                results[i][scen.name] = NotRun(str(exc), applicable=False)
                 continue
             specs = tuple(scen.episodes if episodes is None else episodes)
             if not specs:
@@ -217,7 +234,7 @@ def _jobs(
 
 
 def run_batch(
-    agents: Sequence[Any],
+    agents: Sequence[Agent],
     scenarios: Sequence[Scenario],
     *,
     progress: Callable[[int], None] | None = None,
@@ -225,8 +242,8 @@ def run_batch(
     raise_errors: bool = False,
     episodes: Sequence[EpisodeSpec] | None = None,
     pairs: Callable[[int, Scenario], bool] | None = None,
-) -> list[dict[str, ScenarioRun | str]]:
-    """Run every agent on every scenario at once; ``result[i][name]`` is agent ``i``'s run or why it is n/a.
+) -> list[dict[str, ScenarioRun | NotRun]]:
+    """Run every agent on every scenario at once; ``result[i][name]`` is agent ``i``'s run or why it has none (:class:`NotRun`).
 
     All episodes of all (agent, scenario) pairs step in lockstep, period by period. Episodes that
     share the id that runs, the env configuration and the episode length are rows of one native
@@ -244,7 +261,7 @@ def run_batch(
     ``pairs(i, scenario)``, when given, says whether agent ``i`` runs ``scenario`` at all (a pair it
     refuses has no entry in the result).
     """
-    results: list[dict[str, ScenarioRun | str]] = [{} for _ in agents]
+    results: list[dict[str, ScenarioRun | NotRun]] = [{} for _ in agents]
     env_ids = [agent_env_id(a) for a in agents]
     jobs = _jobs(agents, env_ids, scenarios, episodes, results, raise_errors, pairs)
     keyed: dict[Any, list[tuple[int, int]]] = {}
@@ -269,12 +286,12 @@ def run_batch(
                 else VectorEnvRows(env_id, first.scenario, specs)
             )
             groups.append(_Group(env, rows, jobs, position))
-        obs = [np.zeros((len(r), len(_OBS[ENV_IDS[env_ids[i]]])), np.float32) for i, r in enumerate(agent_rows)]
+        obs = [np.zeros((len(r), len(OBS_NAMES[ENV_IDS[env_ids[i]]])), np.float32) for i, r in enumerate(agent_rows)]
         active = [np.ones(len(r), dtype=bool) for r in agent_rows]
         for group in groups:
             group.reset(obs)
         states: list[Any] = [None] * len(agents)
-        failed: dict[int, str] = {}
+        failed: dict[int, NotRun] = {}
         acts = [np.zeros((len(r), 1), np.float32) for r in agent_rows]
         k = 0
         while any(a.any() for a in active):
@@ -286,7 +303,7 @@ def run_batch(
                 except Exception as exc:
                     if raise_errors:
                         raise
-                    failed[i] = f"n/a: {type(exc).__name__}: {exc}"
+                    failed[i] = NotRun(f"{type(exc).__name__}: {exc}")
                     active[i][:] = False
             stepped = sum(group.step(k, acts, active, obs) for group in groups)
             k += 1
@@ -313,12 +330,8 @@ def run_batch(
     return results
 
 
-#: Observation components per observation type (their count sizes the observation rows).
-_OBS = {"state": ("x", "x_dot", "theta", "theta_dot", "r", "r_dot"), "measured": ("y_x", "y_theta", "r", "r_dot")}
-
-
 def run_scenario(
-    agent: Any,
+    agent: Agent,
     scenario: Scenario,
     *,
     episodes: Sequence[EpisodeSpec] | None = None,
@@ -341,5 +354,5 @@ def run_scenario(
     )
     run = runs[scenario.name]
     if not isinstance(run, ScenarioRun):  # pragma: no cover - raise_errors=True raises instead
-        raise RuntimeError(run)
+        raise RuntimeError(str(run))
     return run

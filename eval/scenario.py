@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from segway_env import RIGID_IDS, WHEELED_IDS, Reference, SegwayParams, StepReference
+from segway_env import ENV_IDS, RIGID_IDS, WHEELED_IDS, Reference, SegwayParams, StepReference
 from segway_env.params import MassRange
 
 __all__ = ["BACKENDS", "NOMINAL_MASS", "TRAINING_RANGE", "EpisodeSpec", "Observe", "Scenario"]
@@ -21,7 +21,7 @@ Observe = Literal["state", "measured"]
 Backend = Literal["lagrangian", "rigid", "wheeled"]
 #: The physics a scenario runs on, and each backend's map from an agent's env id to the id it runs.
 BACKENDS: dict[str, Mapping[str, str]] = {
-    "lagrangian": {"Segway-v0": "Segway-v0", "SegwayMeasured-v0": "SegwayMeasured-v0"},
+    "lagrangian": {env_id: env_id for env_id in ENV_IDS},
     "rigid": RIGID_IDS,
     "wheeled": WHEELED_IDS,
 }

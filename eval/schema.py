@@ -21,7 +21,7 @@ from __future__ import annotations
 from typing import Any
 
 from eval.metrics import METRIC_NAMES
-from eval.registry import KINDS, UNSPECIFIED
+from eval.registry import ENV_IDS, KINDS, UNSPECIFIED
 
 __all__ = ["LEADERBOARD_SCHEMA"]
 
@@ -177,7 +177,7 @@ LEADERBOARD_SCHEMA: dict[str, Any] = {
                     "kind": {"enum": [*KINDS, UNSPECIFIED]},
                     "sanity": {"type": "boolean"},
                     "fresh": _FRESH,
-                    "env_id": {"enum": ["Segway-v0", "SegwayMeasured-v0"]},
+                    "env_id": {"enum": list(ENV_IDS)},
                     "score": _SCORE,
                     "score_ci": _CI,
                     "scenarios_scored": {"type": "integer", "minimum": 0},

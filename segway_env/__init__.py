@@ -33,6 +33,7 @@ MAX_EPISODE_STEPS = 1000
 
 __all__ = [
     "DT",
+    "ENV_IDS",
     "MAX_EPISODE_STEPS",
     "CostWeights",
     "MassRange",
@@ -49,15 +50,16 @@ __all__ = [
     "__version__",
 ]
 
-_IDS = {"Segway-v0": {"observe": "state"}, "SegwayMeasured-v0": {"observe": "measured"}}
-for _id, _kwargs in _IDS.items():
+#: The benchmark's env ids and the observation each gives (``"state"`` or ``"measured"``).
+ENV_IDS = {"Segway-v0": "state", "SegwayMeasured-v0": "measured"}
+for _id, _observe in ENV_IDS.items():
     if _id not in registry:
         register(
             id=_id,
             entry_point="segway_env.env:SegwayEnv",
             vector_entry_point="segway_env.vector:SegwayVectorEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
-            kwargs={**_kwargs, "dt": DT},
+            kwargs={"observe": _observe, "dt": DT},
         )
 
 # The pymunk rigid-body backends; pymunk itself is imported only when one is made.
