@@ -7,7 +7,7 @@ import doctest
 import numpy as np
 import pytest
 
-import eval.markdown
+import eval.markdown_cells
 from agents.budget import training_budget
 from agents.linear_policy import LinearPolicyAgent
 from eval.leaderboard import board_markdown, run_leaderboard
@@ -43,5 +43,5 @@ def test_the_board_shows_a_learned_rows_budget_and_a_dash_for_the_others() -> No
 
 
 def test_markdown_docstring_examples() -> None:
-    result = doctest.testmod(eval.markdown)
+    result = doctest.testmod(eval.markdown_cells)
     assert result.attempted > 0 and result.failed == 0
