@@ -87,12 +87,10 @@ class MRACAgent(ClassicalAgent):
     (``R = effort / max_force²``), so that :math:`e^T P e` is the cost-to-go of the LQR policy on
     the model error and :math:`B^T P` is, to 7–11 % per channel, the LQR gain direction
     :math:`R K` (it would be exact for the continuous-time LQR gain; ``K`` is the ``dlqr`` one):
-    the adaptive law corrects the model error along the LQR's own action. With ``Q_L = Q`` (the
-    previous default) :math:`B^T P / R K` is 0.61 / 0.48 / 0.22 / 0.36 on ``x, ẋ, θ, θ̇``: in a
-    ``push`` episode (seed 0, ``γ = 10``) each push drove the θ and θ̇ gains 10 % down and the x, ẋ
-    gains 10 % up (to the projection bound) within half a second, a weaker balance, and ``push``
-    cost 1.43× the frozen twin (the previous ``γ = 5``, 8 seeds); with the cost-to-go weight
-    it costs 1.01× on the 32 board seeds, interval [0.98, 1.04] on the LQR's score (not resolved).
+    the adaptive law corrects the model error along the LQR's own action. With ``Q_L = Q``,
+    :math:`B^T P` points elsewhere than :math:`R K` (least in θ): each push of ``push`` drives
+    the θ and θ̇ gains down and the x, ẋ gains up, a weaker balance, which the cost-to-go weight
+    avoids.
     The paper's scalar Γ with ``Q_L = I`` mixes units: in the θ channel a rate 100× smaller in
     these terms, so the balancing gains, where the rider-mass error sits (the gravity column of
     ``A``), barely moved. **Table 2** (Γ_x = Γ_r = 5·10³ on every channel, ``Q_L = I``, pure
@@ -106,34 +104,26 @@ class MRACAgent(ClassicalAgent):
     - normalised gradient, ``κ = normalization`` (default 1): a large regressor (a 1 m step, a
       fast transient) does not make the update large;
     - dead zone on :math:`\|e\|_{Q_L} = \sqrt{e^T Q_L e}` (``dead_zone``, default 0.003),
-      continuous at its edge: sensor noise and tiny model errors do not adapt. 0.01 kept
-      adaptation (nearly) off on the slow 0.35 rad/s sines of ``mass-step`` and of the 80 / 120 kg
-      riders (gains 1.000 with ``Q_L = Q``; 0.990 / 1.005 and 1.000 with this ``Q_L`` at ``γ = 1.5``, 1–4 seeds);
+      continuous at its edge: sensor noise and tiny model errors do not adapt (a much wider zone
+      keeps the adaptation off on the slow sines, where the tracking error stays small);
     - ``modification`` (default ``"both"``): σ-modification towards the design gains (``sigma``,
       1/s) and a per-gain projection onto :math:`|\hat\vartheta_i - \hat\vartheta_i(0)| \le
       \rho\,\max(|\hat\vartheta_i(0)|, 1)` (``projection_radius`` ρ, default 0.1); ``"sigma"``,
       ``"projection"`` or ``"none"`` keep one or neither.
 
-    Where the adaptation helps, and where it does not (board seeds, evaluator version 2)
-    -------------------------------------------------------------------------------------
-    Adaptation gain ``J_frozen / J_adaptive`` (:mod:`eval.adaptation`): ``mass-sweep`` 1 m step
-    1.026 (40 kg) … 1.085 (160 kg), above 1 at every off-nominal mass; 0.35 rad/s sine 1.067 (40 kg),
-    1.041 (60), 1.015 (80), but 0.986 / 0.965 / 0.949 at 120 / 140 / 160 kg; ``mass-step`` cargo
-    off 1.022, cargo on 0.979; geometric mean over the 14 off-nominal conditions 1.013. Below 1 is
-    not a tuning defect: the adaptation does what MRAC is for, it makes every rider follow the
-    reference model (with the previous ``Q_L = Q`` and no dead zone the sine's ``J`` was
-    0.309–0.314 at every mass of 40–160 kg, the nominal rider's 0.309, 1 seed), and a heavier
-    rider under the frozen LQR gain follows the sine *better* than that lagging model: at 160 kg
-    ``J`` is 0.308 frozen, 0.324 adapted, 0.327 for the nominal rider (who is the model), so
-    following the model costs ``J``. The issue fixes the reference model to the LQR's closed
-    loop, so this is left as measured. The rate is capped by
-    the 40 ms ``delay``: there the nominal rider has only unmodelled dynamics, and the faster the
-    adaptation the more it chases them (``delay`` ``J`` ratio frozen / adaptive 0.958 at ``γ = 1``,
-    0.916 at 1.5, 0.23 at 3, 0.085 at 10, 8 seeds), while the step gains grow only from 1.079 to
-    1.104 at 160 kg between ``γ = 1`` and 10 (these ``delay`` figures are without the shortfall
-    estimate below, ``saturation_threshold=None``: the estimate also reads the delayed force as a
-    shortfall wherever it lags the force asked for by more than the threshold, and does not adapt there). On ``rough-terrain`` the adaptation keeps up the
-    rider the frozen twin drops (seed 17 of 32) and costs about 1.7× less.
+    Where the adaptation helps, and where it does not
+    -------------------------------------------------
+    The board's adaptation table (:mod:`eval.adaptation`, ``J_frozen / J_adaptive`` per condition)
+    has the numbers. On the 1 m step of ``mass-sweep`` the adaptation pays at every off-nominal
+    mass. On the slow sine it can cost a heavy rider ``J``, and that is not a tuning defect: the
+    adaptation does what MRAC is for, it makes every rider follow the reference model, and a
+    heavier rider under the frozen LQR gain follows the sine *better* than that lagging model, so
+    following the model costs ``J``. The benchmark fixes the reference model to the LQR's closed
+    loop, so that cost stays. The rate is capped by the 40 ms ``delay``: there the nominal rider
+    has only unmodelled dynamics, and the faster the adaptation the more it chases them, while
+    the step gains grow little with ``γ`` (the shortfall estimate below also reads the delayed
+    force as a shortfall wherever it lags the force asked for by more than the threshold, and
+    does not adapt there).
 
     Actuator saturation (pseudo-control hedging and an adaptation freeze)
     --------------------------------------------------------------------

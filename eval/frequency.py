@@ -52,8 +52,8 @@ differently:
   loop stable, from all real-axis crossings found by :func:`control.stability_margins`
   (``returnall=True``) on a dense 1500-point response of ``L`` (its polynomial method returns
   spurious crossovers for these discrete loops):
-  ``gm_lower > 0`` is how far the gain may *drop* (an LQR has ``gm_upper = ∞`` and
-  ``gm_lower ≈ 0.44``);
+  ``gm_lower > 0`` is how far the gain may *drop* (an LQR has ``gm_upper = ∞`` and a
+  ``gm_lower`` below 1);
 - **phase margin** is the smallest ``|∠L(jω_c) + 180°|`` over all gain crossovers ``ω_c``, lead or lag
   (a crossing at ``−223°`` is 43° from instability although ``stability_margins`` prints ``−43``);
 - **disk margin** is :func:`control.disk_margins` with skew 0 (balanced sensitivity) on the same

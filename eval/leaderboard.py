@@ -22,9 +22,9 @@ import segway_env
 from eval.adaptation import adaptation_gain
 from eval.atomic import write_json, write_text
 from eval.board import LIMITS, AgentResult, Board, build_document, manifest
+from eval.board_csv import board_csv
 from eval.fresh import FRESH_SEED_MIN, default_fresh_episodes, draw_entropy, fresh_scenario
 from eval.fresh import fresh_seeds as fresh_seeds_for
-from eval.board_csv import board_csv
 from eval.markdown import board_markdown
 from eval.pool import FrequencyOutcome, analyse, analyse_spec, executor, one_torch_thread
 from eval.progress import Progress

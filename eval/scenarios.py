@@ -4,6 +4,9 @@ Every episode is reset with ``env.reset(seed=spec.seed, options=...)``, so the r
 state, the sensor noise and random pushes of an episode are fixed by its seed and every agent meets
 exactly the same episodes. The data types are in :mod:`eval.scenario`.
 
+This file is over 400 lines on purpose: it is the scenario table, and each scenario's numbers
+stand beside the reasoning that chose them (below), so a change of one shows the other.
+
 Why these references (numbers from ``eval.frequency`` at the nominal 100 kg rider)
 -----------------------------------------------------------------------------------
 The upright plant's cart-position transfer ``x/F`` has a right-half-plane zero at ±2.39 rad/s
@@ -94,11 +97,9 @@ checks each condition against the rule.
 
 Why ``push`` has 256 seeds: an episode's cost is set by how many pushes it draws (Poisson, 5 on
 average), so the per-episode costs spread widely and, for an agent that also pays a sensor-noise
-floor, the MRAC-relative ratio of 32 pooled episodes was the board's least precise number: 95 %
-intervals of ±28–30 % for ``kalman-lqr`` and ``kalman-lqr-white`` (±3 % or less on every other
-scenario of theirs). Measured on 512 seeds: the 32 of version 2 were the lowest-scoring of 16
-disjoint blocks of 32 for ``kalman-lqr`` (block scores 0.574–0.825, median 0.705). 256 seeds
-bring those intervals to about ±10 %; ``push`` is among the board's cheapest scenarios to run.
+floor, the MRAC-relative ratio of 32 pooled episodes was the board's least precise number (its
+interval is on the board, ``score_ci``). Eight times the seeds shrink that interval by about
+``√8 ≈ 2.8``; ``push`` is among the board's cheapest scenarios to run.
 
 Seeds are ``SEED_BASE[name] + i`` for the ``i``-th episode of *every* condition: common random
 numbers, so the conditions of a scenario (rider masses, frequencies, tilts) start from the same
