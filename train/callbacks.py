@@ -17,8 +17,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecNormalize
 
 from agents.sb3_agent import SB3Agent
+from eval.registry import REFERENCE_AGENT, make_agent
+from eval.runner import run_scenario
+from eval.scenarios import get_scenario, scenario_with_episodes
 from train.artefacts import write_json_atomic
 from train.config import TrainConfig
 
@@ -30,17 +35,12 @@ _REFERENCE_COSTS: dict[str, float] = {}
 
 
 def _mean_cost(agent: Any, name: str) -> float:
-    from eval.runner import run_scenario
-    from eval.scenarios import get_scenario, scenario_with_episodes
-
     run = run_scenario(agent, scenario_with_episodes(get_scenario(name), 1))
     return float(np.mean(run.costs))
 
 
 def quick_score(agent: Any) -> dict[str, float]:
     """``J(MRAC) / J(agent)`` on :data:`TRAINING_SCENARIOS` (mean J over one seed per condition) and their geometric mean."""
-    from eval.registry import REFERENCE_AGENT, make_agent
-
     if not _REFERENCE_COSTS:
         reference = make_agent(REFERENCE_AGENT)
         _REFERENCE_COSTS.update({name: _mean_cost(reference, name) for name in TRAINING_SCENARIOS})
@@ -53,8 +53,6 @@ def evaluator_callbacks(cfg: TrainConfig, out: Path) -> list[Any]:
     """``[EvaluatorCallback]`` if ``cfg.eval_freq`` > 0, else ``[]``."""
     if cfg.eval_freq <= 0:
         return []
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import VecNormalize
 
     class EvaluatorCallback(BaseCallback):
         """Scores the live policy with the shared evaluator every ``cfg.eval_freq`` env steps."""

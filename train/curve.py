@@ -6,7 +6,13 @@ import csv
 import json
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+from eval.atomic import atomic_path
 
 __all__ = ["monitor_returns", "plot_training_curve", "training_fall_rate"]
 
@@ -61,13 +67,6 @@ def _monitor_episodes(run_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 def plot_training_curve(run_dir: Path) -> Path:
     """Write ``training_curve.png``: returns (raw and 50-episode mean) and, if logged, evaluator scores."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from eval.atomic import atomic_path
-
     steps, returns = monitor_returns(run_dir)
     evals_path = run_dir / "evaluations.json"
     evals = json.loads(evals_path.read_text()) if evals_path.exists() else []

@@ -18,6 +18,9 @@ from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+
 __all__ = ["EXIT_INTERRUPTED", "StopRequest", "deferred_interrupts", "stop_callback", "stop_requested"]
 
 #: Exit status of an interrupted run (128 + SIGINT, what shells report for Ctrl-C).
@@ -90,8 +93,6 @@ def stop_callback(request: StopRequest) -> Any:
     away by SB3, so the callback sets ``num_timesteps`` back to the rollout's start: the
     checkpoint's step count is the steps its policy was trained on.
     """
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
     class StopOnRequest(BaseCallback):
         def __init__(self) -> None:

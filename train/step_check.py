@@ -21,16 +21,16 @@ from typing import Any
 
 import numpy as np
 
+from agents.linear_policy import POLICY_FILE, LinearPolicyAgent
+from eval.registry import resolve_agent
+from eval.runner import run_scenario
+from eval.scenarios import get_scenario, scenario_with_episodes
+
 __all__ = ["main", "step_table"]
 
 
 def step_table(agents: list[str], masses: list[float], episodes: int) -> list[dict[str, Any]]:
     """One row per (agent, mass): mean J, its std over episodes, the number of falls, the ratio to ``agents[0]``."""
-    from agents.linear_policy import POLICY_FILE, LinearPolicyAgent
-    from eval.registry import resolve_agent
-    from eval.runner import run_scenario
-    from eval.scenarios import get_scenario, scenario_with_episodes
-
     base = scenario_with_episodes(get_scenario("mass-sweep"), episodes)
     wanted = {f"step m={m:g} kg" for m in masses}
     specs = tuple(e for e in base.episodes if e.condition in wanted)
