@@ -247,7 +247,7 @@ class SB3Agent:
 
     def predict(
         self,
-        observation: NDArray[Any],
+        observation: NDArray[Any] | dict[str, NDArray[Any]],
         state: Any = None,
         episode_start: NDArray[Any] | None = None,
         deterministic: bool = True,

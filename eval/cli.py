@@ -12,6 +12,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from baselines.protocol import Agent
 from eval.cli_checks import int_option, prepare_output_dir
 from eval.leaderboard import failures, run_leaderboard, write_board
 from eval.registry import agent_names
@@ -44,7 +45,7 @@ def _print_summary(document: dict[str, Any], out: str, plots: bool = True) -> No
     )
 
 
-def _animations(specs: Sequence[Any], board: Any) -> dict[str, bytes]:
+def _animations(specs: Sequence[str | Agent], board: Any) -> dict[str, bytes]:
     """A short GIF per board row (the specs in the board's order: MRAC last when it was added)."""
     from eval.html import write_animations
     from eval.registry import REFERENCE_AGENT

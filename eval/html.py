@@ -98,8 +98,8 @@ def _table(document: Mapping[str, Any]) -> str:
     return "\n".join(out)
 
 
-def write_animations(agents: Sequence[Agent], names: Sequence[str]) -> dict[str, bytes]:
-    """A short GIF per agent (``ANIMATION_SCENARIO``, ``ANIMATION_SECONDS``); an agent that fails is left out."""
+def write_animations(agents: Sequence[str | Agent], names: Sequence[str]) -> dict[str, bytes]:
+    """A short GIF per agent or agent spec (``ANIMATION_SCENARIO``, ``ANIMATION_SECONDS``); one that fails is left out."""
     from PIL import Image
 
     from eval.video import render_frames

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import segway_env
+from baselines.protocol import Agent
 from eval.adaptation import adaptation_gain
 from eval.atomic import write_json, write_text
 from eval.board import LIMITS, AgentResult, Board, build_document, manifest
@@ -62,7 +63,7 @@ DEFAULT_AGENTS: tuple[str, ...] = (
 
 
 def run_leaderboard(
-    agents: Sequence[Any] | None = None,
+    agents: Sequence[str | Agent] | None = None,
     scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
     *,
     episodes: int | None = None,
