@@ -36,7 +36,7 @@ from segway_env.history import HistoryObservation
 from train.artefacts import git_commit, package_versions, write_json_atomic, write_text_atomic
 from train.callbacks import evaluator_callbacks
 from train.checkpoints import latest_checkpoint, prune_checkpoints, save_checkpoint, save_model
-from train.config import TrainConfig, load_config, parse_overrides, resolve_hyperparams
+from train.config import ACTIVATIONS, TrainConfig, load_config, parse_overrides, resolve_hyperparams
 from train.curve import plot_training_curve
 from train.interrupt import EXIT_INTERRUPTED, deferred_interrupts, stop_callback
 from train.segments import SEGMENTS_FILE, add_segment, totals
@@ -44,14 +44,10 @@ from train.segments import SEGMENTS_FILE, add_segment, totals
 __all__ = ["ResumeMismatch", "build_parser", "main", "train"]
 
 
-def _activation(name: str) -> Any:
-    return {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU}[name]
-
-
 def _policy_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     kwargs = dict(cfg.policy_kwargs)
     if "activation_fn" in kwargs:
-        kwargs["activation_fn"] = _activation(kwargs["activation_fn"])
+        kwargs["activation_fn"] = getattr(nn, ACTIVATIONS[kwargs["activation_fn"]])
     return kwargs
 
 

@@ -38,10 +38,11 @@ from train.hyperparam_checks import (
     check_normalize_kwargs,
 )
 
-__all__ = ["HYPERPARAMS_DIR", "TrainConfig", "load_config", "parse_overrides", "resolve_hyperparams"]
+__all__ = ["ACTIVATIONS", "HYPERPARAMS_DIR", "TrainConfig", "load_config", "parse_overrides", "resolve_hyperparams"]
 
 HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
-_ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
+#: ``policy_kwargs.activation_fn`` names and the ``torch.nn`` module each stands for.
+ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
 _SCHEDULED = ("learning_rate", "clip_range")
 #: Integer fields of :class:`TrainConfig`: name, smallest value, meaning.
 _COUNTS = (
@@ -134,8 +135,8 @@ class TrainConfig:
             if not isinstance(getattr(self, name), dict):
                 raise HyperparameterTypeError(f"{name} must be a mapping, got {getattr(self, name)!r}; fix the config")
         act = self.policy_kwargs.get("activation_fn")
-        if act is not None and act not in _ACTIVATIONS:
-            raise ValueError(f"policy_kwargs.activation_fn must be one of {_ACTIVATIONS}, got {act!r}")
+        if act is not None and act not in ACTIVATIONS:
+            raise ValueError(f"policy_kwargs.activation_fn must be one of {tuple(ACTIVATIONS)}, got {act!r}")
         resolve_hyperparams(self.algo, self.hyperparams)  # validates names, types, ranges and schedules
         batch, steps = self.hyperparams.get("batch_size"), self.hyperparams.get("n_steps")
         if on_policy(self.algo) and batch is not None and steps is not None:

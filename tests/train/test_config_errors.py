@@ -38,3 +38,11 @@ def test_a_bad_learning_rate_is_refused_even_when_timesteps_come_from_the_comman
     code = main(["--algo", "ppo", "--config", str(config), "--timesteps", "128", "--out", str(tmp_path / "run")])
     assert code == 2
     assert "learning_rate must be a number or 'lin_<number>', got 'fast'" in capsys.readouterr().err
+
+
+def test_every_activation_name_is_a_torch_module() -> None:
+    import torch.nn as nn
+
+    from train.config import ACTIVATIONS
+
+    assert all(issubclass(getattr(nn, cls), nn.Module) for cls in ACTIVATIONS.values())

@@ -3,7 +3,7 @@
 Why: a deep-RL learner makes one Python env step and one policy call per env step; this search
 evaluates all its candidate policies on the same episodes as rows of the evaluator's batched runner
 (:func:`eval.runner.run_scenario`, native vector envs), so one iteration of ``2·n_delta·episodes``
-ten-second episodes is a few batched runs (``benchmarks/`` measures the speed). The objective is
+ten-second episodes is one batched run. The objective is
 the evaluator's own ``J`` (falls charged as the board charges them), on *training* episodes only:
 
 - every episode draws a disturbance family of the board (:func:`segway_env.randomisation.family_variants`),
