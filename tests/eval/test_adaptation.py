@@ -69,6 +69,7 @@ def test_oracle_is_the_lqr_of_the_true_mass_switched_at_the_mass_step() -> None:
         OracleLQRAgent([(1.0, 100.0)])
 
 
+@pytest.mark.slow
 def test_the_oracle_ceiling_is_reported_beside_the_gain() -> None:
     agent = MRACAgent()
     scenario = scenario_with_episodes(get_scenario("mass-sweep"), 1)

@@ -9,6 +9,7 @@ import pytest
 from eval.cli import eval_main, leaderboard_main
 
 
+@pytest.mark.slow
 def test_a_failing_agent_makes_the_board_exit_1_with_the_reason(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

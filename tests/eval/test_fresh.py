@@ -62,6 +62,7 @@ def test_the_board_scores_every_row_on_fresh_seeds_and_records_the_draw() -> Non
         run_leaderboard(["lqr"], scen[:1], frequency=False, progress=False, fresh_seeds=-1)
 
 
+@pytest.mark.slow
 def test_the_cli_runs_fresh_seeds_by_default(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert "step" in SCENARIO_NAMES
     out = tmp_path / "board"

@@ -93,6 +93,7 @@ def _rows(doc: dict[str, Any]) -> str:
     return json.dumps(doc["rows"], sort_keys=True)
 
 
+@pytest.mark.slow
 def test_two_runs_with_the_same_seeds_give_identical_rows() -> None:
     first, again = (
         run_leaderboard(["lqr", "kalman-lqr"], ["push", "noise"], episodes=2, frequency=False, progress=False)

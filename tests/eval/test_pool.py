@@ -13,6 +13,7 @@ from eval.pool import executor
 from eval.scenarios import get_scenario, scenario_with_episodes
 
 
+@pytest.mark.slow
 def test_parallel_board_equals_the_serial_board(tmp_path: Path) -> None:
     scen = [
         dataclasses.replace(scenario_with_episodes(get_scenario(n), 1), duration=3.0) for n in ("step", "mass-sweep")

@@ -47,6 +47,7 @@ def test_seed_variants_must_be_a_mapping() -> None:
     assert seed_variants(object()) == {}
 
 
+@pytest.mark.slow
 def test_the_board_scores_every_seed_on_the_same_episodes() -> None:
     # Two linear policies: the LQR-like one and a slower one; the slower one is the "other seed".
     weights = np.array([0.8, 1.0, 9.0, 2.0, 0.0, 0.0])

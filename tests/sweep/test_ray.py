@@ -23,7 +23,7 @@ from sweep_helpers import SweepRun, run_cli, table
 
 from sweep.grid import evaluate_grid
 
-pytestmark = pytest.mark.ray
+pytestmark = [pytest.mark.ray, pytest.mark.slow]  # each module starts a Ray instance (its own processes)
 
 
 @pytest.fixture(scope="module")

@@ -91,6 +91,7 @@ def test_aggregate_is_the_iqm_of_the_trials(local_sweep: SweepRun) -> None:
     assert family["seeds_scored"] == 2 and family["seeds_failed"] == []
 
 
+@pytest.mark.slow
 def test_resume_skips_done_trials_and_only_evaluates_a_trained_one(local_sweep: SweepRun, tmp_path: Path) -> None:
     out = tmp_path / "sweep"
     shutil.copytree(local_sweep.out, out)
@@ -227,6 +228,7 @@ def test_resume_refuses_a_trial_trained_with_another_config(local_sweep: SweepRu
         )
 
 
+@pytest.mark.slow
 def test_a_worker_that_dies_is_reported_and_retried(tmp_path: Path) -> None:
     spec = _one_trial_spec()
     trial_id = f"{spec.families[0].family_id}-seed3"

@@ -64,6 +64,7 @@ def test_annealing_shrinks_step_and_noise_to_the_given_fraction() -> None:
     assert ARSConfig(iterations=5).factor(5) == 1.0
 
 
+@pytest.mark.slow
 def test_tiny_runs_ship_the_median_seed(tmp_path: Path) -> None:
     runs = []
     for seed in (0, 1, 2):
@@ -136,6 +137,7 @@ def _timeless(curve: list[dict[str, float]]) -> list[dict[str, float]]:
     return [{k: v for k, v in row.items() if not k.endswith("_minutes")} for row in curve]
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_keeps_its_checkpoint_and_resumes_to_the_same_numbers(tmp_path: Path) -> None:
     cfg = ARSConfig(iterations=4, n_delta=2, n_top=1, episodes=2, validation_episodes=2, validate_every=2)
     whole = train_ars(cfg, 1, tmp_path / "whole", log=lambda _line: None)

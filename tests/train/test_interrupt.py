@@ -97,7 +97,9 @@ def _after(original: Callable[..., Any], sig: int, calls: list[int], on_call: in
 PHASES = ["start-up", "rollout", "update", "eval", "reset", "kernel"]
 
 
-@pytest.mark.parametrize("phase", PHASES)
+@pytest.mark.parametrize(
+    "phase", [pytest.param(p, marks=pytest.mark.slow) if p == "eval" else p for p in PHASES]
+)  # "eval" scores the policy on the evaluator first
 def test_a_signal_in_each_phase_leaves_a_checkpoint(
     phase: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -165,6 +165,7 @@ def test_parse_overrides() -> None:
         parse_overrides(["oops"])
 
 
+@pytest.mark.slow
 def test_zoo_export_writes_a_loadable_entry_with_its_evaluation(tmp_path: Path) -> None:
     from agents.zoo import ZOO_DIR
     from train.ship import export_run
