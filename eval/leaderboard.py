@@ -19,16 +19,18 @@ from pathlib import Path
 from typing import Any
 
 import segway_env
+from baselines.protocol import Agent
 from eval.adaptation import adaptation_gain
 from eval.atomic import write_json, write_text
 from eval.board import LIMITS, AgentResult, Board, build_document, manifest
+from eval.board_csv import board_csv
 from eval.fresh import FRESH_SEED_MIN, default_fresh_episodes, draw_entropy, fresh_scenario
 from eval.fresh import fresh_seeds as fresh_seeds_for
-from eval.markdown import board_csv, board_markdown
+from eval.markdown import board_markdown
 from eval.pool import FrequencyOutcome, analyse, analyse_spec, executor, one_torch_thread
 from eval.progress import Progress
 from eval.registry import REFERENCE_AGENT, agent_env_id, agent_kind, agent_name, agent_names, resolve_agent
-from eval.runner import run_batch
+from eval.runner import NotRun, run_batch
 from eval.scenarios import DEFAULT_SCENARIOS, Scenario, get_scenario, scenario_with_episodes
 from eval.seeds import seed_variants
 
@@ -61,7 +63,7 @@ DEFAULT_AGENTS: tuple[str, ...] = (
 
 
 def run_leaderboard(
-    agents: Sequence[Any] | None = None,
+    agents: Sequence[str | Agent] | None = None,
     scenarios: Sequence[str | Scenario] = DEFAULT_SCENARIOS,
     *,
     episodes: int | None = None,
@@ -186,8 +188,8 @@ def run_leaderboard(
 
 
 def _failed(outcome: object) -> bool:
-    """A run that ended in an error (a string), not one skipped as not applicable to the agent."""
-    return isinstance(outcome, str) and not outcome.startswith("n/a: scenario")
+    """A run that ended in an error, not one skipped as not applicable to the agent."""
+    return isinstance(outcome, NotRun) and outcome.applicable
 
 
 def failures(board: Board) -> list[str]:

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from segway_env import kernel
+from segway_env import kernel, kernel_rows
 from segway_env.config import DEFAULT_MEASURED_NOISE, ConfigView, EnvConfig
 from segway_env.cost import COST_TERMS
 from segway_env.disturbances import PushSchedule
@@ -147,7 +147,7 @@ class SegwayEnv(ConfigView, gym.Env[ObsType, NDArray[np.float32]]):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.config = EnvConfig.build(type(self).__name__, config, keywords)
-        kernel.warm_up()
+        kernel_rows.warm_up()
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.dt))}
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)

@@ -2,7 +2,7 @@
 
 Episodes start in batches (:func:`draw_starts`): the rows being reset draw, from one generator and
 in this order, their initial states (one ``(k, 4)`` draw), their rider masses (one ``(k,)``
-draw), their random references (:func:`~segway_env.references.sample_mixtures`, one batch) and
+draw), their random references (:func:`~segway_env.mixture_batches.sample_mixtures`, one batch) and
 their push schedules (row by row, only for :class:`~segway_env.RandomPushes`). The single env is
 the batch of one, so a vector env of one row seeded ``s`` is the single env seeded ``s``.
 
@@ -23,13 +23,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from segway_env.config import EnvConfig, as_number, check_reference
+from segway_env.config import SPEED_BOUND, EnvConfig, as_number, check_reference
 from segway_env.disturbances import Push, PushSchedule
+from segway_env.mixture_batches import sample_mixtures
 from segway_env.references import (
     MixtureReference,
     Reference,
     make_reference,
-    sample_mixtures,
 )
 
 __all__ = [
@@ -49,8 +49,6 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: Observation bounds of the velocities: |ẋ| in m/s and |θ̇| in rad/s.
-SPEED_BOUND = 50.0
 #: The keys ``reset(options=...)`` accepts.
 RESET_OPTIONS = ("rider_mass", "reference", "initial_state")
 

@@ -21,7 +21,7 @@ of the same functions (:func:`~segway_env.dynamics.rk4_step`,
 gives the same bits as well.
 
 Compiled functions are cached on disk (``cache=True``): the first import on a machine compiles
-them (:data:`compile_seconds` measures it; a few seconds), later imports load them. numba keys
+them (:data:`segway_env.kernel_rows.compile_seconds` measures it; a few seconds), later imports load them. numba keys
 its cache on a function's own file only; :func:`refresh_cache` drops the cache when a module it
 compiled in has changed since it was written, so editing a formula never runs stale code.
 Threads: see :mod:`segway_env.threads`.
@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import time
 from collections import namedtuple
 from pathlib import Path
 from typing import Any
@@ -77,14 +76,13 @@ from segway_env.trig import sincos
 
 __all__ = [
     "FORMULA_MODULES",
-    "compile_seconds",
     "mixture_table",
     "observe_single",
     "period",
     "refresh_cache",
     "rk4_row",
     "step_single",
-    "warm_up",
+    "warm_up_single",
 ]
 
 #: The formulas' modules: the compiled code depends on them (and on this file).
@@ -298,19 +296,11 @@ def refresh_cache(dispatchers: tuple[Any, ...], modules: tuple[Any, ...], name: 
 
 refresh_cache((mixture_table, step_single, observe_single), FORMULA_MODULES, "segway_env_formulas")
 
-#: Seconds :func:`warm_up` took in this process: compiling, or loading the on-disk cache.
-compile_seconds: float | None = None
 
-
-def warm_up() -> float:
-    """Compile (or load from the cache) every kernel once; return and remember the seconds it took."""
-    global compile_seconds
-    if compile_seconds is not None:
-        return compile_seconds
-    from segway_env import kernel_rows
+def warm_up_single() -> None:
+    """Compile (or load from the cache) the single env's kernels once (:func:`segway_env.kernel_rows.warm_up` calls it)."""
     from segway_env.config import EnvConfig
 
-    start = time.perf_counter()
     c = layout.constants(EnvConfig())
     high = np.ones(6, dtype=np.float32)
     obs, states, z, std = np.zeros((1, 6), dtype=np.float32), np.zeros((4, 1)), np.zeros((1, 4)), np.zeros(4)
@@ -320,6 +310,3 @@ def warm_up() -> float:
     )
     observe_single(np.zeros(4), z[0], std, 0.0, 0.0, high, obs[0])
     mixture_table(np.zeros(2), np.zeros((4, 1)), 1)
-    kernel_rows.warm_up()
-    compile_seconds = time.perf_counter() - start
-    return compile_seconds

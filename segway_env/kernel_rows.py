@@ -18,6 +18,7 @@ single env bit for bit.
 
 from __future__ import annotations
 
+import time
 import types
 from typing import Any
 
@@ -45,7 +46,16 @@ from segway_env.layout import (
 from segway_env.references import mixture_row, mixture_value
 from segway_env.rules import applied_force, delayed, fallen
 
-__all__ = ["CHUNK_ROWS", "fill_mixtures", "install_rows", "install_uniform", "step_rows", "step_rows_serial"]
+__all__ = [
+    "CHUNK_ROWS",
+    "compile_seconds",
+    "fill_mixtures",
+    "install_rows",
+    "install_uniform",
+    "step_rows",
+    "step_rows_serial",
+    "warm_up",
+]
 
 _inline = numba.njit(inline="always", error_model="numpy")
 _compiled = numba.njit(cache=True, error_model="numpy")
@@ -386,7 +396,23 @@ refresh_cache(
 )
 
 
-def warm_up() -> None:
+#: Seconds :func:`warm_up` took in this process: compiling, or loading the on-disk cache.
+compile_seconds: float | None = None
+
+
+def warm_up() -> float:
+    """Compile (or load from the cache) every kernel once; return and remember the seconds it took."""
+    global compile_seconds
+    if compile_seconds is not None:
+        return compile_seconds
+    start = time.perf_counter()
+    kernel.warm_up_single()
+    _warm_up_rows()
+    compile_seconds = time.perf_counter() - start
+    return compile_seconds
+
+
+def _warm_up_rows() -> None:
     """Compile (or load from the cache) every kernel of this module once."""
     from segway_env.config import EnvConfig
 

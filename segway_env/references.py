@@ -25,12 +25,11 @@ __all__ = [
     "SineReference",
     "SquareReference",
     "StepReference",
+    "draw_mixture",
     "make_reference",
     "mixture_columns",
     "mixture_row",
     "mixture_value",
-    "mixtures_from_uniform",
-    "sample_mixtures",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -149,11 +148,11 @@ class MixtureReference:
 
     @classmethod
     def sample(cls, rng: np.random.Generator, horizon: float = 10.0, **distribution: Any) -> MixtureReference:
-        """Draw a mixture over ``[0, horizon]`` s from ``rng``: :func:`sample_mixtures` with ``k = 1``.
+        """Draw a mixture over ``[0, horizon]`` s from ``rng`` (:func:`draw_mixture`).
 
         ``distribution``: the fields of :class:`MixtureDistribution`.
         """
-        mix, counts = sample_mixtures(rng, 1, horizon, **distribution)
+        mix, counts = draw_mixture(rng, horizon, **distribution)
         return cls.from_array(mix[0], int(counts[0]))
 
     @classmethod
@@ -214,42 +213,34 @@ class MixtureDistribution:
         )  # fmt: skip
 
 
-def sample_mixtures(
-    rng: np.random.Generator, k: int, horizon: float = 10.0, **distribution: Any
+def draw_mixture(
+    rng: np.random.Generator, horizon: float = 10.0, **distribution: Any
 ) -> tuple[FloatArray, NDArray[np.int64]]:
-    """Draw ``k`` mixtures in one batch from ``rng``: every draw comes from ``rng``.
+    """One mixture drawn segment by segment (level, coin flip, amplitude if a sine, omega, length).
 
-    ``distribution``: the fields of :class:`MixtureDistribution` (its defaults otherwise).
-
-    Returns ``mix`` of shape ``(k, 4, S)`` (rows ``starts, levels, amplitudes, omegas``, with
-    ``S = ceil(horizon / segment_range[0])`` columns, enough for any draw) and ``counts`` (k,):
-    the segments each mixture uses. Draw order: for ``k = 1``, segment by segment (level, coin
-    flip, amplitude if a sine, omega, length), the order of the single env since v0, so a seeded
-    episode keeps its reference; for ``k > 1``, levels, coin flips, amplitudes, omegas and lengths
-    each as one ``(k, S)`` array (one call per quantity instead of five per segment and row).
+    The order of the single env since v0, so a seeded episode keeps its reference. Returns
+    ``mix`` of shape ``(1, 4, S + 1)`` and ``counts`` of shape ``(1,)``, as
+    :func:`segway_env.mixture_batches.sample_mixtures` with ``k = 1``.
     """
     _positive("horizon", horizon)
     d = MixtureDistribution(**distribution)
     lo, hi = d.segment_range
     cols = mixture_columns(horizon, d.segment_range)
-    if k == 1:
-        one = np.zeros((1, 4, cols + 1))  # one spare column against rounding of the accumulated starts
-        j, start = 0, 0.0
-        while True:
-            one[0, :, j] = start, float(rng.uniform(-d.max_level, d.max_level)), 0.0, 0.0
-            if rng.random() < d.sine_probability:
-                one[0, 2, j] = float(rng.uniform(0.0, d.max_amplitude))
-            one[0, 3, j] = float(rng.uniform(*d.omega_range))
-            start = start + float(rng.uniform(lo, hi))
-            if start >= horizon:
-                return one, np.array([j + 1], dtype=np.int64)
-            j += 1
-    u = rng.random(size=(5, k, cols))  # one call for the five blocks: see mixtures_from_uniform
-    return mixtures_from_uniform(u, horizon, **distribution)
+    one = np.zeros((1, 4, cols + 1))  # one spare column against rounding of the accumulated starts
+    j, start = 0, 0.0
+    while True:
+        one[0, :, j] = start, float(rng.uniform(-d.max_level, d.max_level)), 0.0, 0.0
+        if rng.random() < d.sine_probability:
+            one[0, 2, j] = float(rng.uniform(0.0, d.max_amplitude))
+        one[0, 3, j] = float(rng.uniform(*d.omega_range))
+        start = start + float(rng.uniform(lo, hi))
+        if start >= horizon:
+            return one, np.array([j + 1], dtype=np.int64)
+        j += 1
 
 
 def mixture_columns(horizon: float, segment_range: tuple[float, float] = (2.0, 5.0)) -> int:
-    """Columns ``S`` of a batch of :func:`sample_mixtures`: enough segments for any draw over ``horizon`` s."""
+    """Columns ``S`` of a batch of :func:`segway_env.mixture_batches.sample_mixtures`: enough segments for any draw over ``horizon`` s."""
     return max(1, math.ceil(horizon / segment_range[0]))
 
 
@@ -278,26 +269,6 @@ def mixture_row(
             count += 1
         start = start + (segment_low + (segment_high - segment_low) * u[base + 4 * stride + c])
     return count
-
-
-def mixtures_from_uniform(
-    u: FloatArray, horizon: float = 10.0, **distribution: Any
-) -> tuple[FloatArray, NDArray[np.int64]]:
-    """The batch of :func:`sample_mixtures` (``k > 1``) from its uniform numbers ``u`` of shape ``(5, k, S)``.
-
-    ``u`` holds the blocks of levels, coin flips, amplitudes, omegas and lengths, as
-    ``Generator.random`` draws them; each row is :func:`mixture_row` (compiled), so the result is
-    that of five ``uniform`` / ``random`` calls of shape ``(k, S)``.
-    """
-    from segway_env.kernel_rows import fill_mixtures  # compiled; the kernel imports this module
-
-    _, k, cols = u.shape
-    mix = np.empty((k, 4, cols))
-    counts = np.empty(k, dtype=np.int64)
-    fill_mixtures(
-        np.ascontiguousarray(u).reshape(-1), horizon, *MixtureDistribution(**distribution).floats(), mix, counts
-    )
-    return mix, counts
 
 
 REFERENCE_NAMES = ("step", "sine", "square", "random")

@@ -93,7 +93,8 @@ def _references_from(fields: dict[str, Any]) -> TrainingReferences:
     unknown = sorted(set(fields) - known)
     if unknown:
         raise ValueError(f"training_references: unknown fields {unknown}; the fields are {sorted(known)}")
-    return TrainingReferences(**{k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()})
+    kwargs: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in fields.items()}
+    return TrainingReferences(**kwargs)
 
 
 class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
@@ -193,7 +194,11 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
     def _base(self) -> SegwayEnv:
         """The ``Segway-v0`` env that runs the current episode."""
         base = self._inner.env
-        return base.active if isinstance(base, FamilyEnv) else base
+        if isinstance(base, FamilyEnv):
+            return base.active
+        if not isinstance(base, SegwayEnv):
+            raise TypeError(f"SegwayTrainEnv runs a Segway-v0 env, found {type(base).__name__}")
+        return base
 
     def _tilt_limit(self) -> float:
         """θ_lim of the current episode: its rider mass and its force (``force_limit`` if smaller)."""

@@ -58,7 +58,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from segway_env import kernel, kernel_rows
+from segway_env import kernel_rows
 from segway_env.config import ConfigView, EnvConfig
 from segway_env.cost import COST_TERMS
 from segway_env.disturbances import PushSchedule, RandomPushes
@@ -171,7 +171,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
                 f'{render_mode!r}; to watch an episode use gym.make("Segway-v0", render_mode="human")'
             )
         self.config = EnvConfig.build("SegwayVectorEnv", config, keywords)
-        kernel.warm_up()
+        kernel_rows.warm_up()
         n = self.num_envs = int(num_envs)
         self._threads = KernelThreads(threads, n)
         self.autoreset_mode = mode

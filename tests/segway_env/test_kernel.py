@@ -6,11 +6,12 @@ import numba
 import numpy as np
 import pytest
 
-from segway_env import CostWeights, SegwayParams, kernel, layout
+from segway_env import CostWeights, SegwayParams, kernel, kernel_rows, layout
 from segway_env.config import EnvConfig
 from segway_env.cost import COST_TERMS, cost_rates, period_reward
 from segway_env.dynamics import rk4_step
-from segway_env.references import MixtureReference, sample_mixtures
+from segway_env.mixture_batches import sample_mixtures
+from segway_env.references import MixtureReference
 from segway_env.rules import applied_force, fallen
 from segway_env.trig import sincos
 
@@ -106,9 +107,9 @@ def test_cost_rates_follow_the_weights_fields() -> None:
 
 
 def test_compile_time_is_measured_once() -> None:
-    first = kernel.warm_up()
-    assert kernel.compile_seconds == first and first > 0.0
-    assert kernel.warm_up() == first
+    first = kernel_rows.warm_up()
+    assert kernel_rows.compile_seconds == first and first > 0.0
+    assert kernel_rows.warm_up() == first
 
 
 def test_missing_numba_names_the_install_command() -> None:

@@ -91,7 +91,7 @@ def test_validation() -> None:
 
 def test_batched_mixtures_keep_the_draw_order_of_five_uniform_calls() -> None:
     """k > 1: levels, coin flips, amplitudes, omegas, lengths, each one (k, S) block, as five Generator calls draw them."""
-    from segway_env.references import sample_mixtures
+    from segway_env.mixture_batches import sample_mixtures
 
     k, cols = 40, 5
     mix, counts = sample_mixtures(np.random.default_rng(9), k, horizon=10.0)
@@ -110,7 +110,7 @@ def test_plain_episode_starts_draw_what_the_separate_calls_draw() -> None:
     """draw_starts of 50 plain rows (one Generator call) == uniform states, uniform masses, sample_mixtures, in order."""
     from segway_env.config import EnvConfig
     from segway_env.episode import draw_starts
-    from segway_env.references import sample_mixtures
+    from segway_env.mixture_batches import sample_mixtures
 
     config = EnvConfig()
     rng = np.random.default_rng(12)
