@@ -258,15 +258,15 @@ def _mpc_lines(results: tuple[MPCSolveResult, ...]) -> list[str]:
     lines = [
         "## MPC solve time: `MPCAgent` on evaluator episodes",
         "",
-        "| scenario | episodes | falls | row-steps | QPs solved | fallbacks | inaccurate | mean ms / solve | median "
-        "| p95 | max | QP ms per row-step (amortised) | scenario wall time |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| scenario | episodes | falls | row-steps | QPs solved | fallbacks | cold retries | inaccurate | mean ms / solve "
+        "| median | p95 | max | QP ms per row-step (amortised) | scenario wall time |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for mpc in results:
         s = mpc.summary()
         lines.append(
             f"| `{mpc.scenario}` | {mpc.episodes} | {mpc.falls} | {mpc.rows} | {mpc.qps} | {mpc.fallbacks} "
-            f"| {mpc.inaccurate} | {ms(s['mean'])} | {ms(s['median'])} | {ms(s['p95'])} | {ms(s['max'])} "
+            f"| {mpc.retries} | {mpc.inaccurate} | {ms(s['mean'])} | {ms(s['median'])} | {ms(s['p95'])} | {ms(s['max'])} "
             f"| {s['per_row']:.4f} | {mpc.wall_s:.1f} s |"
         )
     lines += [
@@ -274,8 +274,8 @@ def _mpc_lines(results: tuple[MPCSolveResult, ...]) -> list[str]:
         "One OSQP `solve` per row whose predicted LQR plan would break a constraint, timed with "
         "`time.perf_counter` (setup excluded); every other row-step is the LQR's matrix product. `large-tilt` "
         "holds r = 0 from ±0.38 and ±0.40 rad (100 kg), past the tilt from which the LQR falls backwards; it is "
-        "the benchmark's, not a board scenario. A fallback (the clipped LQR force) is a solve that failed; the "
-        "falls column says whether the episodes with fallbacks were already lost.",
+        "the benchmark's, not a board scenario. A cold retry is a warm-started solve that failed and was solved again "
+        "from a cold start; a fallback (the clipped LQR force) is a solve that failed both times; the falls column says whether the episodes with fallbacks were already lost.",
         "",
     ]
     return lines
