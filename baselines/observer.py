@@ -77,29 +77,17 @@ class ObserverLQRAgent(ClassicalAgent):
       long as the wheel climbs, so it is a state, ``d_{k+1} = d_k + w``, with ``w`` of std
       ``slope_noise_std`` (default 100 N per sample). ``slope_noise_std=0`` drops the state.
 
-    Why the terrain force is a state (measured on ``rough-terrain``, the previous model: cart
-    100 N and push 200 N white, no ``d``): 10 of 32 riders fell where the full-state LQR drops
-    1. The sensor noise there is what the filter assumes (std 5.0 mm / 2.0 mrad, kurtosis 3.0,
-    no outliers); the model residual of the true states, ``s_{k+1} − A_d s_k − B_d F_k``, is
-    explained by the two channels to 0.2 %, but its cart-force part has std 138 N (p99 358 N)
-    and is *coloured* (autocorrelation 0.46 at one period, 0.32 at 0.2 s; correlation 0.57 with
-    the grade force ``−(M + m) g h'(x)`` of the bumps). White noise cannot represent a force that
-    lasts the 0.3 s of a bump: the estimate of ``ẋ`` erred by 0.15–0.6 m/s RMS per episode (up to
-    4 m/s), correlated −0.65 with the grade force. On the linear model a constant 50 N at the cart
-    leaves the old filter's ``ẋ`` / ``θ̇`` estimates 0.098 m/s / 0.053 rad/s off for good; with
-    ``d`` the estimate is exact and ``d̂ → 50 N`` (tested).
+    Why the terrain force is a state: on ``rough-terrain`` the model residual of the true states
+    has a cart-force part that is *coloured* (it lasts the fraction of a second of a bump and
+    follows the grade force ``−(M + m) g h'(x)``), which white noise cannot represent: without
+    ``d`` the velocity estimates err for as long as the wheel climbs, and a constant force at the
+    cart leaves them off for good; with ``d`` the estimate is exact and ``d̂`` converges to the
+    force (tested).
 
     ``compensate=True`` also subtracts ``d̂`` from the force (disturbance-observer control, offset
-    free). It is off by default: on ``rough-terrain`` it keeps every rider up (0 of 32), but the
-    filter believes the commanded force acts at once and in full, so under the 40 ms
-    ``actuation_delay`` and the 175 N ``saturation`` (neither told to the agent) ``d̂`` learns the
-    actuator's error and the compensation feeds it back (measured with the defaults: see the
-    README).
-
-    Error poles, as ``ln(z)/dt`` (nominal rider): −68.6, −35.0 ± 59.4j, −12.9 ± 12.8j rad/s; the
-    slowest is faster than every regulator pole (−12.55, −5.26, −1.18 ± 0.77j) and 10.9× the
-    dominant pair. The previous model (``process_noise_std=100, slope_noise_std=0``) had
-    −40.6 ± 40.5j, −12.8 ± 12.8j; the cart force alone, −1.59 ± 0.84j (slower than the regulator).
+    free). It is off by default: the filter believes the commanded force acts at once and in
+    full, so under an ``actuation_delay`` or a ``force_limit`` the agent is not told of, ``d̂``
+    learns the actuator's error and the compensation feeds it back.
 
     The filter is fed the force the agent *commanded*, clipped to ``±max_force`` (and to
     ``±force_limit`` if the agent is told the actuator limit): the agent cannot see the applied
