@@ -1,5 +1,8 @@
 """The in-process measurements: single-env step time, vector-env throughput, resets, throughput under load.
 
+(Over 400 lines: four measurements of the same envs, interleaved the same way; the rest of the
+bench already lives in the modules below.)
+
 Training throughput (PPO, SAC) is :mod:`benchmarks.training`; kernel compile time, the
 leaderboard's wall time and the machine description are :mod:`benchmarks.external`; the shared
 helpers :mod:`benchmarks.timing`.

@@ -21,7 +21,7 @@ of the same functions (:func:`~segway_env.dynamics.rk4_step`,
 gives the same bits as well.
 
 Compiled functions are cached on disk (``cache=True``): the first import on a machine compiles
-them (:data:`segway_env.kernel_rows.compile_seconds` measures it; a few seconds), later imports load them. numba keys
+them (:data:`segway_env.kernel_rows.compile_seconds` measures it), later imports load them. numba keys
 its cache on a function's own file only; :func:`refresh_cache` drops the cache when a module it
 compiled in has changed since it was written, so editing a formula never runs stale code.
 Threads: see :mod:`segway_env.threads`.

@@ -1,5 +1,8 @@
 """The vector env's compiled step: every row's period, its flags and ``info``, and the episode starts.
 
+(Over 400 lines: the passes of one compiled step and the starts it installs share their array
+layout; split, each half would restate it.)
+
 :func:`step_rows` (numba's threads) and :func:`step_rows_serial` (the calling thread) are compiled
 from one source. Per chunk of :data:`CHUNK_ROWS` rows: a pass for the force (clip, saturation,
 delay line), the physics of :func:`segway_env.kernel.period` in three passes (the cost at the

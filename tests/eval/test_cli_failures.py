@@ -24,6 +24,7 @@ def test_a_failing_agent_makes_the_board_exit_1_with_the_reason(
     assert leaderboard_main([*args, "--agents", "lqr"]) == 0
 
 
+@pytest.mark.slow
 def test_segway_eval_exits_1_for_a_failing_agent(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code = eval_main(["--agent", "faulty_agents:RaisingAgent", "--scenario", "step", "--episodes", "1",
                       "--out", str(tmp_path), "--no-plots", "--quiet"])  # fmt: skip

@@ -117,6 +117,7 @@ def test_an_interrupted_write_leaves_no_half_written_file(tmp_path: Path) -> Non
     assert [p.name for p in tmp_path.iterdir()] == ["leaderboard.json"]
 
 
+@pytest.mark.slow
 def test_a_board_interrupted_midway_keeps_only_complete_files(
     board: Board, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

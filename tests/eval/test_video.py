@@ -20,6 +20,7 @@ def _headless(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
 
 
+@pytest.mark.slow
 def test_the_command_writes_a_gif_that_plays_in_real_time(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "lqr.gif"
     assert eval_main(["--agent", "lqr", "--scenario", "step", "--video", str(path)]) == 0

@@ -24,6 +24,7 @@ def _trial_dirs(out: Path) -> list[Path]:
     return sorted(p for p in (out / "trials").iterdir() if p.is_dir())
 
 
+@pytest.mark.slow
 def test_local_sweep_writes_run_artefacts_and_done_trials(local_sweep: SweepRun) -> None:
     assert local_sweep.code == 0
     dirs = _trial_dirs(local_sweep.out)
@@ -49,6 +50,7 @@ def test_local_sweep_writes_run_artefacts_and_done_trials(local_sweep: SweepRun)
 _REL = 1e-6
 
 
+@pytest.mark.slow
 def test_trial_scores_are_the_leaderboards(local_sweep: SweepRun) -> None:
     """Each trial's score is what the shared evaluator's leaderboard gives its run directory.
 
@@ -78,6 +80,7 @@ def test_trial_scores_are_the_leaderboards(local_sweep: SweepRun) -> None:
     assert baselines["mrac"]["score"] == 1.0
 
 
+@pytest.mark.slow
 def test_aggregate_is_the_iqm_of_the_trials(local_sweep: SweepRun) -> None:
     family = local_sweep.document["families"][0]
     records = [read_trial(d) for d in _trial_dirs(local_sweep.out)]
@@ -205,6 +208,7 @@ def test_ray_backend_without_ray_says_how_to_install(
     assert not (tmp_path / "trials").exists()
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_trial_trained_with_another_config(local_sweep: SweepRun, tmp_path: Path) -> None:
     import yaml
 

@@ -166,6 +166,7 @@ def test_signals_at_50_random_moments_each_leave_a_checkpoint(tmp_path: Path) ->
     assert stopped >= 25, f"only {stopped} of 50 moments fell inside the training"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("sig", "moment"),
     [(signal.SIGINT, "start-up"), (signal.SIGTERM, "rollout")],

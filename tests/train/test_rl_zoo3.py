@@ -28,6 +28,7 @@ from train.config import HYPERPARAMS_DIR
 ZOO_CONF = HYPERPARAMS_DIR / "rl_zoo3"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("algo", "env_id", "tiny"),
     [
