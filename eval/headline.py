@@ -23,7 +23,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from eval.atomic import write_text
+from eval.generated import refresh, replace_block
 
 __all__ = ["BEGIN", "END", "headline_table", "main", "render_readme"]
 
@@ -87,7 +87,7 @@ def _block(board: Mapping[str, Any]) -> str:
     commit = str(manifest.get("git", {}).get("commit") or "unknown")[:7]
     stamp = manifest.get("generated_utc", "unknown time")
     source = f"_From `leaderboard/leaderboard.json` (generated {stamp} at commit `{commit}`)._"
-    return "\n".join([BEGIN, source, "", headline_table(board), END])
+    return "\n".join([source, "", headline_table(board)])
 
 
 def render_readme(readme: str, board: Mapping[str, Any]) -> str:
@@ -95,10 +95,7 @@ def render_readme(readme: str, board: Mapping[str, Any]) -> str:
 
     Raises ``ValueError`` when the markers are missing or out of order, naming them.
     """
-    start, end = readme.find(BEGIN), readme.find(END)
-    if start < 0 or end < start:
-        raise ValueError(f"the README has no generated block: put the lines {BEGIN!r} and {END!r} where it belongs")
-    return readme[:start] + _block(board) + readme[end + len(END) :]
+    return replace_block(readme, BEGIN, END, _block(board), "the README")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -110,14 +107,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     readme = args.readme.read_text(encoding="utf-8")
     wanted = render_readme(readme, json.loads(args.board.read_text(encoding="utf-8")))
-    if args.check:
-        if wanted != readme:
-            print(f"{args.readme}: the headline table is stale against {args.board}; run `make docs`", file=sys.stderr)
-            return 1
-        return 0
-    if wanted != readme:
-        write_text(args.readme, wanted)
-    return 0
+    return refresh(
+        args.readme, readme, wanted, args.check, f"the headline table is stale against {args.board}; run `make docs`"
+    )
 
 
 if __name__ == "__main__":

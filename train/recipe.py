@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.zoo import ZOO_DIR
-from eval.atomic import write_text
+from eval.generated import refresh, replace_block
 from eval.scenarios import DEFAULT_SCENARIOS
 from train.artefacts import write_json_atomic
 
@@ -148,10 +148,7 @@ def recipe_tables(zoo_dir: Path = ZOO_DIR) -> str:
 
 def render_recipe(text: str, zoo_dir: Path = ZOO_DIR) -> str:
     """``text`` (RECIPE.md) with its generated block replaced; ``ValueError`` names missing markers."""
-    start, end = text.find(BEGIN), text.find(END)
-    if start < 0 or end < start:
-        raise ValueError(f"RECIPE.md has no generated block: put the lines {BEGIN!r} and {END!r} where it belongs")
-    return text[:start] + BEGIN + "\n" + recipe_tables(zoo_dir) + "\n" + text[end:]
+    return replace_block(text, BEGIN, END, recipe_tables(zoo_dir), "RECIPE.md")
 
 
 def measure_steps(entry: Path, episodes: int = STEP_EPISODES) -> dict[str, Any]:
@@ -192,14 +189,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"train.recipe: error: {exc}", file=sys.stderr)
         return 2
-    if args.check:
-        if wanted != text:
-            print(f"{recipe}: the generated tables are stale; run `python -m train.recipe`", file=sys.stderr)
-            return 1
-        return 0
-    if wanted != text:
-        write_text(recipe, wanted)
-    return 0
+    return refresh(recipe, text, wanted, args.check, "the generated tables are stale; run `python -m train.recipe`")
 
 
 if __name__ == "__main__":
