@@ -80,6 +80,23 @@ def test_the_observation_is_segway_v1s() -> None:
         assert np.array_equal(v1.step(a)[0], train.step(a)[0])
 
 
+def _lqr_beats_letting_it_fall(env: Any, sigma: float, first_seed: int) -> None:
+    """On 12 training episodes from ``first_seed``: the LQR plus N(0, σ²) action noise out-earns a = 0."""
+    from baselines import LQRAgent
+
+    lqr = LQRAgent()
+    rng = np.random.default_rng(first_seed)
+
+    def noisy(o: NDArray[Any]) -> NDArray[np.float32]:
+        a = lqr.predict(_v0_observation(o))[0] + sigma * rng.standard_normal(1)
+        return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+    for seed in range(first_seed, first_seed + 12):
+        fallen, _, _ = _episode(env, seed, lambda o: np.zeros(1, np.float32))
+        tracked, _, _ = _episode(env, seed, noisy)
+        assert tracked > fallen, (seed, tracked, fallen)
+
+
 @pytest.mark.parametrize("sigma", [0.135, 0.37])
 def test_letting_it_fall_never_beats_the_lqr_under_exploration_noise(sigma: float) -> None:
     """a = 0 against the LQR plus Gaussian action noise of PPO's initial std (e^-2) and of e^-1, training episodes.
@@ -87,20 +104,7 @@ def test_letting_it_fall_never_beats_the_lqr_under_exploration_noise(sigma: floa
     Under Segway-v1's default fall penalty an LQR with σ 0.37 lost to a = 0 in every episode; here a
     fall forgoes the bonus of the time it cuts off, and staying up pays ``b − c > 0`` per s.
     """
-    from baselines import LQRAgent
-
-    lqr = LQRAgent()
-    rng = np.random.default_rng(1_000_000)
-    env = gym.make("SegwayTrain-v0")  # training references and disturbance families
-
-    def noisy(o: NDArray[Any]) -> NDArray[np.float32]:
-        a = lqr.predict(_v0_observation(o))[0] + sigma * rng.standard_normal(1)
-        return np.clip(a, -1.0, 1.0).astype(np.float32)
-
-    for seed in range(1_000_000, 1_000_012):
-        fallen, _, _ = _episode(env, seed, lambda o: np.zeros(1, np.float32))
-        tracked, _, _ = _episode(env, seed, noisy)
-        assert tracked > fallen, (seed, tracked, fallen)
+    _lqr_beats_letting_it_fall(gym.make("SegwayTrain-v0"), sigma, 1_000_000)  # references and families
 
 
 def test_bad_parameters_are_named() -> None:
@@ -132,20 +136,7 @@ def test_the_exp_reward_is_exp_minus_the_cost_rate_in_0_1() -> None:
 @pytest.mark.parametrize("sigma", [0.135, 0.37])
 def test_letting_it_fall_never_beats_the_lqr_on_the_exp_reward(sigma: float) -> None:
     """The exp(−c) form under the same exploration noise, training references and disturbance families."""
-    from baselines import LQRAgent
-
-    lqr = LQRAgent()
-    rng = np.random.default_rng(1_000_100)
-    env = gym.make("SegwayTrain-v0", reward="exp")
-
-    def noisy(o: NDArray[Any]) -> NDArray[np.float32]:
-        a = lqr.predict(_v0_observation(o))[0] + sigma * rng.standard_normal(1)
-        return np.clip(a, -1.0, 1.0).astype(np.float32)
-
-    for seed in range(1_000_100, 1_000_112):
-        fallen, _, _ = _episode(env, seed, lambda o: np.zeros(1, np.float32))
-        tracked, _, _ = _episode(env, seed, noisy)
-        assert tracked > fallen, (seed, tracked, fallen)
+    _lqr_beats_letting_it_fall(gym.make("SegwayTrain-v0", reward="exp"), sigma, 1_000_100)
 
 
 def test_the_exp_reward_is_validated() -> None:
