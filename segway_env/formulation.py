@@ -48,7 +48,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from segway_env.env import SegwayEnv
-from segway_env.references import Reference, SineReference, SquareReference, StepReference
+from segway_env.references import Reference, ShiftedReference, SineReference, SquareReference, StepReference
 
 __all__ = [
     "BASE_IDS",
@@ -121,6 +121,13 @@ class TrainingReferences:
     tilt_probability, tilt : float, (low, high)
         Probability of a large initial tilt ``|θ₀|`` uniform in ``tilt`` rad (sign ±, the rest
         of the state 0); otherwise the env's own small random start.
+    position_offset : (low, high)
+        ``|o|`` of a shift of the whole reference along the track, m (sign ±, uniform; the cart
+        still starts near 0, so the episode opens with a step of ``o`` at ``t = 0``). It makes the
+        absolute position ``x`` independent of the tracking error ``x − r``: without it the two
+        are equal on every hold episode and on a step until it comes, and a policy can lean on
+        ``x`` (drive back towards 0) at no training cost. ``(0, 0)`` (the default) shifts nothing
+        and draws nothing.
     """
 
     weights: tuple[float, float, float, float] = (0.45, 0.2, 0.15, 0.2)
@@ -132,6 +139,7 @@ class TrainingReferences:
     square_period: tuple[float, float] = (6.0, 12.0)
     tilt_probability: float = 0.15
     tilt: tuple[float, float] = (0.1, 0.38)
+    position_offset: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         w = np.asarray(self.weights, dtype=np.float64)
@@ -140,7 +148,7 @@ class TrainingReferences:
                 f"TrainingReferences.weights must be 4 finite weights >= 0 (step, sine, square, hold) "
                 f"with a positive sum, got {self.weights!r}"
             )
-        for name in ("step_amplitude", "step_time", "sine_amplitude", "square_amplitude", "tilt"):
+        for name in ("step_amplitude", "step_time", "sine_amplitude", "square_amplitude", "tilt", "position_offset"):
             _range(name, getattr(self, name))
         _range("sine_omega", self.sine_omega, low=1e-6)
         _range("square_period", self.square_period, low=1e-6)
@@ -171,6 +179,9 @@ class TrainingReferences:
         if rng.random() < self.tilt_probability:
             tilt_sign = 1.0 if rng.random() < 0.5 else -1.0
             initial = [0.0, 0.0, tilt_sign * float(rng.uniform(*self.tilt)), 0.0]
+        if self.position_offset[1] > 0:  # drawn last: the draws above are those of an unshifted episode
+            offset_sign = 1.0 if rng.random() < 0.5 else -1.0
+            reference = ShiftedReference(reference, offset_sign * float(rng.uniform(*self.position_offset)))
         return reference, initial
 
 

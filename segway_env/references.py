@@ -22,6 +22,7 @@ __all__ = [
     "MixtureDistribution",
     "MixtureReference",
     "Reference",
+    "ShiftedReference",
     "SineReference",
     "SquareReference",
     "StepReference",
@@ -119,6 +120,29 @@ class SquareReference:
         phase = np.mod(ta, self.period) / self.period
         r = np.where((ta >= 0.0) & (phase < self.duty), self.amplitude, 0.0)
         return _out(t, r, np.zeros_like(ta))
+
+
+@dataclass(frozen=True)
+class ShiftedReference:
+    """``r(t) = base(t) + offset`` (m), ``ṙ(t) = base``'s rate: a reference moved along the track.
+
+    >>> ShiftedReference(StepReference(1.0, 2.0), -0.5)(3.0)
+    (0.5, 0.0)
+    """
+
+    base: Reference
+    offset: float
+
+    def __post_init__(self) -> None:
+        if not callable(self.base):
+            raise TypeError(f"ShiftedReference.base must be a reference r, r_dot = base(t), got {self.base!r}")
+        _finite("ShiftedReference.offset", self.offset)
+
+    def __call__(self, t: TimeLike) -> tuple[Any, Any]:
+        r, rdot = self.base(t)
+        if np.ndim(t) == 0:
+            return float(r) + self.offset, float(rdot)
+        return np.asarray(r, dtype=np.float64) + self.offset, np.asarray(rdot, dtype=np.float64)
 
 
 @dataclass(frozen=True)

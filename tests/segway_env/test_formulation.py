@@ -14,6 +14,7 @@ from gymnasium.utils.env_checker import check_env
 import segway_env
 from segway_env import MassStep, RandomPushes, SineReference, StepReference
 from segway_env.formulation import DEFAULT_FALL_PENALTY, TrainingReferences, v1_features
+from segway_env.references import ShiftedReference
 
 IDS = [("Segway-v1", "Segway-v0", "state"), ("SegwayMeasured-v1", "SegwayMeasured-v0", "measured")]
 
@@ -103,6 +104,24 @@ def test_training_references_are_drawn_per_episode_and_seeded() -> None:
     assert env.unwrapped._reference == first  # type: ignore[attr-defined]
 
 
+def test_position_offset_shifts_the_unshifted_draw_and_decouples_x_from_the_error() -> None:
+    plain, shifted = TrainingReferences(), TrainingReferences(position_offset=(0.5, 1.5))
+    offsets = []
+    for seed in range(30):
+        base, initial = plain.draw(np.random.default_rng(seed))
+        ref, initial_shifted = shifted.draw(np.random.default_rng(seed))
+        assert isinstance(ref, ShiftedReference) and ref.base == base and initial_shifted == initial
+        offsets.append(ref.offset)
+    assert all(0.5 <= abs(o) <= 1.5 for o in offsets) and min(offsets) < 0 < max(offsets)
+    env = gym.make("Segway-v1", training_references=shifted)
+    obs, info = env.reset(seed=4)
+    offset = env.unwrapped._reference.offset  # type: ignore[attr-defined]
+    r0 = info["reference"]
+    assert abs(r0 - offset) <= 1.5  # the base reference at t = 0 is within its amplitude
+    np.testing.assert_allclose(obs[0], obs[5] - r0, atol=1e-6)  # x − r against x
+    assert abs(obs[5]) <= 0.05 + 1e-6  # the cart starts near 0, the reference does not
+
+
 def test_options_reference_wins_over_the_training_distribution() -> None:
     env = gym.make("Segway-v1")
     _, info = env.reset(seed=1, options={"reference": StepReference(1.0)})
@@ -133,6 +152,7 @@ def test_bad_v1_arguments_are_named(kwargs: dict[str, Any], error: type[Exceptio
         ({"step_amplitude": (1.5, 0.2)}, "step_amplitude"),
         ({"sine_omega": (0.0, 1.0)}, "sine_omega"),
         ({"tilt_probability": 1.5}, "tilt_probability"),
+        ({"position_offset": (-1.0, 1.0)}, "position_offset"),
     ],
 )
 def test_bad_training_references_are_named(kwargs: dict[str, object], match: str) -> None:

@@ -9,6 +9,7 @@ import pytest
 
 from segway_env.references import (
     MixtureReference,
+    ShiftedReference,
     SineReference,
     SquareReference,
     StepReference,
@@ -61,6 +62,21 @@ def test_mixture_is_seeded_and_deterministic() -> None:
     assert a.starts[0] == 0.0 and a.starts[-1] < 10.0
     assert pickle.loads(pickle.dumps(a)) == a
     assert np.all(np.abs(a(t)[0]) <= 1.5 + 0.75)
+
+
+def test_shifted_reference_moves_the_level_and_keeps_the_rate() -> None:
+    base = SineReference(amplitude=0.5, omega=2.0, phase=0.1)
+    ref = ShiftedReference(base, -1.25)
+    t = np.linspace(0.0, 5.0, 11)
+    np.testing.assert_allclose(ref(t)[0], base(t)[0] - 1.25, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(ref(t)[1], base(t)[1])
+    r, rdot = ref(0.3)
+    assert isinstance(r, float) and isinstance(rdot, float)
+    assert ShiftedReference(base, -1.25) == ref and hash(ShiftedReference(base, -1.25)) == hash(ref)
+    with pytest.raises(ValueError, match=r"ShiftedReference\.offset must be finite, got nan"):
+        ShiftedReference(base, float("nan"))
+    with pytest.raises(TypeError, match=r"ShiftedReference\.base must be a reference"):
+        ShiftedReference(1.0, 0.5)  # type: ignore[arg-type]
 
 
 def test_scalar_in_scalar_out() -> None:
