@@ -62,8 +62,8 @@ _ARS_RECIPE = ARSConfig(
 _ARS_SEEDS = (0, 1, 2)  # the median by validation is shipped
 
 ZOO = (
-    ZooEntry("ppo", "ppo", "SegwayTrain-v0", trainer="train.ship", seeds=(100, 101, 102), first=400_000),
-    ZooEntry("sac", "sac", "SegwayTrain-v0", trainer="train.ship", seeds=(0, 1, 2), first=80_000),
+    ZooEntry("ppo", "ppo", "SegwayTrain-v0", trainer="train.ship", seeds=(300, 301, 302), first=1_600_000),
+    ZooEntry("sac", "sac", "SegwayTrain-v0", trainer="train.ship", seeds=(0, 1, 2), first=120_000),
     ZooEntry("ars-linear", "ars-linear", "Segway-v1", trainer="train.ars", ars=_ARS_RECIPE, seeds=_ARS_SEEDS),
     ZooEntry(
         "ars-filter",

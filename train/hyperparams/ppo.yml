@@ -74,28 +74,31 @@ Segway-v1:
 
 # PPO on the training task SegwayTrain-v0 (segway_env/train_task.py, issue 22): an alive bonus equal
 # to the evaluator's fall charge, so an episode's return is 10 (100 - J), fall or not; every board
-# disturbance family per episode (the env's default). log_std_init -2 (σ 0.135): with σ 0.37
-# exploration alone costs an LQR 8.6 J and drops 6 riders of 40. Rewards are not normalised: they
-# are at most 1 per period already, and VecNormalize's return statistic, inflated by the constant
-# bonus over the episode, would shrink the tracking term. The reward is the env's default, the alive
-# bonus: the bounded form (env_kwargs {reward: exp}, exp(-c) per period, gamma 0.999) balanced later
-# with every family on, and its median seed scored below this recipe's at 1e6, 1.5e6 and 2e6 steps
-# (agents/zoo/RECIPE.md).
+# disturbance family per episode (the env's default). References shifted along the track by up to
+# +-1.5 m (position_offset): without it x and x - r are equal on hold episodes and before a step,
+# and every PPO and SAC policy weighed them alike and stopped halfway on a 1 m step. Episodes that
+# start beyond 0.9 of the tilt limit are redrawn (start_margin: falls no policy can avoid).
+# gamma 0.995 (2 s) and gae_lambda 0.98 (an advantage horizon of 0.4 s at 100 Hz; 0.95 is 0.2 s).
+# log_std_init -2 (σ 0.135): with σ 0.37 exploration alone costs an LQR 8.6 J and drops 6 riders of
+# 40. Rewards are not normalised: they are at most 1 per period already, and VecNormalize's return
+# statistic, inflated by the constant bonus over the episode, would shrink the tracking term.
+# What else was tried is in agents/zoo/RECIPE.md.
 SegwayTrain-v0:
-  n_timesteps: !!float 6e5
+  n_timesteps: !!float 2e6
   n_envs: 8
   policy: MlpPolicy
   normalize: true
   normalize_kwargs: {norm_reward: false}
+  env_kwargs: {start_margin: 0.9, training_references: {position_offset: [0.0, 1.5]}}
   policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -2.0}
   n_steps: 512
   batch_size: 256
-  gamma: 0.99
-  gae_lambda: 0.95
+  gamma: 0.995
+  gae_lambda: 0.98
   n_epochs: 10
   learning_rate: !!float 3e-4
   ent_coef: 0.0
   clip_range: 0.2
   max_grad_norm: 0.5
   eval_freq: 0
-  checkpoint_freq: 50000
+  checkpoint_freq: 100000

@@ -93,15 +93,18 @@ SegwayMeasured-v1:
   checkpoint_freq: 5000
 
 # SAC on the training task SegwayTrain-v0 (segway_env/train_task.py, issue 22): reward at most 1 per
-# period (alive bonus = the evaluator's fall charge, minus the cost), every board disturbance family.
+# period (alive bonus = the evaluator's fall charge, minus the cost), every board disturbance family,
+# references shifted along the track by up to +-1.5 m (position_offset, as in ppo.yml: without it
+# the policy weighed x above x - r and stopped at 0.38 of a 1 m step).
 # 4 envs and one gradient step per 4 env steps (replay ratio 0.25): one step per env step ran at
 # 56 env steps/s on the shared machine, too slow for three seeds of 1e5 steps in the budget.
 SegwayTrain-v0:
-  n_timesteps: !!float 1.2e5
+  n_timesteps: !!float 2e5
   n_envs: 4
   policy: MlpPolicy
   normalize: true
   normalize_kwargs: {norm_reward: false}
+  env_kwargs: {training_references: {position_offset: [0.0, 1.5]}}
   policy_kwargs: {net_arch: [64, 64]}
   learning_rate: !!float 1e-3
   buffer_size: 300000
@@ -113,4 +116,4 @@ SegwayTrain-v0:
   gradient_steps: 1
   ent_coef: auto
   eval_freq: 0
-  checkpoint_freq: 10000
+  checkpoint_freq: 20000
