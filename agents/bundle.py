@@ -5,7 +5,8 @@ different (and much worse) controller, and nothing in SB3's zip says which it ne
 model file ``segway-train`` writes (final model and checkpoints) also holds two members SB3
 ignores on load:
 
-- ``segway-gym/run.json``: ``{"algo", "env_id", "history", "normalize"}``;
+- ``segway-gym/run.json``: ``{"algo", "env_id", "history", "normalize"}`` (a residual policy's
+  also ``"residual"`` and ``"kind"``);
 - ``segway-gym/vecnormalize.pkl``: the normalisation statistics (when ``normalize`` is true).
 
 A file with them loads alone exactly as its run folder does (:func:`load_bundled`); a bare SB3
@@ -32,7 +33,7 @@ __all__ = ["RUN_MEMBER", "STATS_MEMBER", "bundle_command", "bundled_run", "embed
 
 RUN_MEMBER = "segway-gym/run.json"
 STATS_MEMBER = "segway-gym/vecnormalize.pkl"
-_RUN_KEYS = ("algo", "env_id", "history", "normalize", "seed")
+_RUN_KEYS = ("algo", "env_id", "history", "normalize", "seed", "residual", "kind")
 
 
 def embed(model_zip: Path, run: Mapping[str, Any], vecnormalize: Path | None) -> None:

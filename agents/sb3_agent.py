@@ -4,11 +4,15 @@ A run directory written by ``segway-train`` (and every zoo entry) holds
 
 - ``model.zip``: the SB3 model;
 - ``vecnormalize.pkl``: the observation-normalisation statistics, if the run used ``VecNormalize``;
-- ``run.json``: at least ``{"algo": ..., "env_id": ...}``.
+- ``run.json``: at least ``{"algo": ..., "env_id": ...}``; a residual policy's also
+  ``"residual": {"law": "lqr-ff", "scale": s}`` and ``"kind": "hybrid"``.
 
 The agent normalises observations with the saved statistics frozen (``training=False``, the
 evaluation bug CleanRL-style scripts make and a shared evaluator exists to prevent), predicts
-deterministically by default, and carries a recurrent policy's LSTM state in ``state``.
+deterministically by default, and carries a recurrent policy's LSTM state in ``state``. A
+residual policy (trained on ``SegwayTrain-v0`` with ``residual=...``) returns
+``clip(a_base(o) + s · a_policy, −1, 1)`` (:class:`baselines.residual.ResidualLaw`, ``o`` the
+``-v1`` observation the policy sees) and is a ``hybrid`` agent (its ``kind``), never ``learned``.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from agents.algorithms import ALGORITHMS, POLICY_MODULES, algorithm_class
+from baselines.residual import ResidualLaw, residual_law
 
 __all__ = ["AgentLoadError", "SB3Agent", "load_model", "model_algorithm", "run_directory_of"]
 
@@ -137,6 +142,10 @@ def _same_steps(pkl: Path, model: Path) -> bool:
     return bool(digits) and digits == "".join(c for c in pkl.stem if c.isdigit())
 
 
+#: The ids whose (``-v1`` state) observations a residual policy's base law reads.
+_RESIDUAL_IDS = ("Segway-v1", "SegwayTrain-v0")
+
+
 class SB3Agent:
     """A trained SB3 model as an agent; build it with :meth:`load`.
 
@@ -156,6 +165,9 @@ class SB3Agent:
         ``"Segway-v1"`` / ``"SegwayMeasured-v1"`` for a model trained on the learnable formulation:
         the agent runs on ``env_id`` (the ``-v0`` id) and maps each observation with
         :func:`segway_env.formulation.v1_features` before the policy sees it.
+    residual : ResidualLaw or None
+        The classical law the policy's action is added to (a ``-v1`` state model, no history):
+        the agent returns ``residual.combine(o, a_policy)``; ``None``: the policy's action.
     """
 
     def __init__(
@@ -166,6 +178,7 @@ class SB3Agent:
         name: str = "sb3",
         history: int = 0,
         formulation: str | None = None,
+        residual: ResidualLaw | None = None,
     ) -> None:
         self.model = model
         self.env_id = env_id
@@ -188,6 +201,14 @@ class SB3Agent:
         self.recurrent = type(model).__name__ == "RecurrentPPO"
         if self.recurrent and history:
             raise ValueError("a recurrent policy with an observation history is not supported; use one or the other")
+        if residual is not None and (history or self.recurrent or (formulation or env_id) not in _RESIDUAL_IDS):
+            raise ValueError(
+                f"residual={residual!r} needs a memoryless model on -v1 state observations (formulation 'Segway-v1' "
+                f"or 'SegwayTrain-v0'), got env_id={env_id!r}, formulation={formulation!r}, history={history}"
+            )
+        self.residual = residual
+        #: ``"hybrid"`` for a residual policy (:func:`eval.registry.agent_kind`); ``None``: the loader decides.
+        self.kind: str | None = None if residual is None else "hybrid"
 
     @classmethod
     def load(cls, directory: str | Path, name: str | None = None) -> SB3Agent:
@@ -228,9 +249,19 @@ class SB3Agent:
             )
         from segway_env.formulation import BASE_IDS
 
+        try:
+            residual = residual_law(run.get("residual"))
+        except ValueError as exc:
+            raise AgentLoadError(f"{directory / 'run.json'}: {exc}") from exc
         if run["env_id"] in BASE_IDS:  # trained on -v1: runs on the -v0 env, mapping what it observes
             agent = cls(
-                model, BASE_IDS[run["env_id"]], normalizer, name or directory.name, history, formulation=run["env_id"]
+                model,
+                BASE_IDS[run["env_id"]],
+                normalizer,
+                name or directory.name,
+                history,
+                formulation=run["env_id"],
+                residual=residual,
             )
         else:
             agent = cls(model, run["env_id"], normalizer, name or directory.name, history=history)
@@ -267,6 +298,7 @@ class SB3Agent:
         batch = obs[None] if single else obs
         if self.history:
             return self._predict_history(batch, single, state, episode_start, deterministic)
+        seen = batch  # the -v1 observation, before normalisation: what a residual's base law reads
         if self.obs_normalizer is not None:
             batch = self.obs_normalizer.normalize_obs(batch).astype(np.float32)
         if self.recurrent:
@@ -278,6 +310,8 @@ class SB3Agent:
             action, _ = self.model.predict(batch, deterministic=deterministic)
             state = None
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(len(batch), 1), -1.0, 1.0)
+        if self.residual is not None:
+            action = self.residual.combine(seen, action[:, 0])
         return (action[0] if single else action), state
 
     def _predict_history(

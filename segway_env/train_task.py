@@ -44,6 +44,12 @@ reference and start) from the continuing streams, so every episode is one that a
 keep and a fall is always the policy's. ``None`` (the default) keeps every draw, doomed ones
 included.
 
+``residual="lqr-ff"`` makes it the task of a *residual* (hybrid) policy: the applied normalised
+action is ``clip(a_base(o) + residual_scale · a, −1, 1)``, ``a`` the policy's action and
+``a_base(o)`` the ``lqr-ff`` law on the observation ``o`` the policy was given
+(:class:`baselines.residual.ResidualLaw`), so a policy whose action is 0 is ``lqr-ff``. The
+action space stays ``[−1, 1]``; ``info["base_action"]`` is the base law's unclipped action.
+
 The class is a :class:`gymnasium.Env` of its own (``gym.make("SegwayTrain-v0").unwrapped`` has
 the registered observation and reward), built around a ``Segway-v1`` env that it steps.
 
@@ -51,7 +57,8 @@ Version History
 ---------------
 - v0: alive bonus equal to the evaluator's fall charge (or ``reward="exp"``, ``exp(−c)`` per
   period), error coordinates, training references, board disturbance families per episode by
-  default; ``start_margin`` (off by default) redraws episodes that start beyond recovery.
+  default; ``start_margin`` (off by default) redraws episodes that start beyond recovery;
+  ``residual`` (off by default) adds a classical base law to the policy's action.
 """
 
 from __future__ import annotations
@@ -64,6 +71,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from baselines.residual import ResidualLaw
 from segway_env.env import SegwayEnv
 from segway_env.formulation import TrainingReferences, make_segway_v1
 from segway_env.randomisation import FamilyEnv
@@ -117,6 +125,10 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         its fields (``{"tilt_probability": 0.3}``, as a YAML recipe writes it), the rest default.
     start_margin : float in (0, 1] or None
         Redraw an episode whose ``|θ₀| ≥ start_margin · θ_lim`` (module docstring); ``None`` keeps all.
+    residual : "lqr-ff" or None
+        The base law of a residual policy (module docstring); ``None`` (default): the action is applied as is.
+    residual_scale : float in (0, 1]
+        ``s``: the policy's action moves the base law's by at most ``s`` (only with ``residual``).
     **v0_kwargs
         Every ``Segway-v0`` keyword (``dt``, ``horizon``, ``reference``, ``rider_mass_range``, ...).
     """
@@ -134,8 +146,17 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         randomise: bool = True,
         training_references: TrainingReferences | dict[str, Any] | None = None,
         start_margin: float | None = None,
+        residual: str | None = None,
+        residual_scale: float = 1.0,
         **v0_kwargs: Any,
     ) -> None:
+        if residual is None and residual_scale != 1.0:
+            raise ValueError(f"residual_scale={residual_scale!r} needs residual='lqr-ff'; set residual or drop it")
+        if residual is not None and observe != "state":
+            raise ValueError(f"residual={residual!r} needs observe='state' (the base law reads the full state)")
+        #: The base law under the policy's action (``None``: no residual).
+        self.residual = None if residual is None else ResidualLaw(residual, residual_scale)
+        self._obs: ObsArray | None = None
         if reward not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}; e.g. reward='exp'")
         if reward == "exp" and (alive_bonus != ALIVE_BONUS or reward_scale != TRAIN_REWARD_SCALE):
@@ -180,12 +201,14 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
     ) -> tuple[ObsArray, dict[str, Any]]:
         super().reset(seed=seed)
         obs, info = self._inner.reset(seed=seed, options=options)
+        self._obs = obs
         if self.start_margin is None:
             return obs, info
         for _ in range(MAX_REDRAWS):
             if abs(float(info["state"][2])) < self.start_margin * self._tilt_limit():
                 return obs, info
             obs, info = self._inner.reset(options=options)  # the streams go on: a fresh draw
+            self._obs = obs
         raise RuntimeError(
             f"start_margin={self.start_margin}: {MAX_REDRAWS} draws in a row started beyond recovery; "
             "raise start_margin, lower the training tilts or the rider masses"
@@ -208,7 +231,16 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         return base.params.with_rider_mass(base.rider_mass).tilt_limit(force)
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsArray, float, bool, bool, dict[str, Any]]:
+        base = None
+        if self.residual is not None:
+            if self._obs is None:
+                raise RuntimeError("SegwayTrainEnv.step before reset: call reset() first")
+            base = float(self.residual.base_action(self._obs))
+            action = self.residual.combine(self._obs, np.clip(action, -1.0, 1.0))
         obs, minus_cost_dt, terminated, truncated, info = self._inner.step(action)
+        self._obs = obs
+        if base is not None:
+            info["base_action"] = base
         if self.reward == "exp":
             reward = math.exp(float(minus_cost_dt) / self.dt)  # exp(−c_k), c_k the cost rate per s
         else:

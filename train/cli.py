@@ -31,6 +31,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import segway_env  # noqa: F401 - registers the ids
 from agents.algorithms import ALGORITHMS, algorithm_class
+from baselines.residual import ResidualLaw
 from eval.cli_checks import SEED_MAX, int_option, prepare_output_dir
 from segway_env.history import HistoryObservation
 from train.artefacts import git_commit, package_versions, write_json_atomic, write_text_atomic
@@ -69,9 +70,24 @@ def _make_venv(cfg: TrainConfig, seed: int, out: Path, vecnormalize: Path | None
     return venv
 
 
+def _residual(cfg: TrainConfig) -> dict[str, Any]:
+    """``{"residual": {"law", "scale"}, "kind": "hybrid"}`` of a residual run (``env_kwargs`` ``residual``), else ``{}``."""
+    law = cfg.env_kwargs.get("residual")
+    if law is None:
+        return {}
+    return {"residual": ResidualLaw(law, cfg.env_kwargs.get("residual_scale", 1.0)).to_dict(), "kind": "hybrid"}
+
+
 def _record(cfg: TrainConfig, seed: int) -> dict[str, Any]:
-    """What a model file must carry to be scored alone (:mod:`agents.bundle`)."""
-    return {"algo": cfg.algo, "env_id": cfg.env_id, "history": cfg.history, "normalize": cfg.normalize, "seed": seed}
+    """What a model file must carry to be scored alone (:mod:`agents.bundle`): a residual's base law too."""
+    return {
+        "algo": cfg.algo,
+        "env_id": cfg.env_id,
+        "history": cfg.history,
+        "normalize": cfg.normalize,
+        "seed": seed,
+        **_residual(cfg),
+    }
 
 
 class _Checkpoints(BaseCallback):  # type: ignore[misc]
@@ -237,6 +253,7 @@ def _train(
         "env_id": cfg.env_id,
         "normalize": cfg.normalize,
         "history": cfg.history,
+        **_residual(cfg),
         "seed": seed,
         "timesteps": int(model.num_timesteps),
         "wall_seconds": round(wall, 2),

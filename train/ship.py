@@ -30,6 +30,7 @@ from typing import Any
 
 from agents.sb3_agent import SB3Agent
 from agents.zoo import ZOO_DIR
+from baselines.residual import residual_law
 from eval.leaderboard import run_leaderboard
 from eval.scenarios import SCENARIO_NAMES
 from segway_env.formulation import BASE_IDS
@@ -90,7 +91,13 @@ def ship(
             best = Path(max(table, key=lambda r: float(r["mean_return"]))["path"])
         else:
             best, table = select_v1_checkpoint(
-                run_dir, run["algo"], run["env_id"], int(run.get("history", 0)), episodes, first
+                run_dir,
+                run["algo"],
+                run["env_id"],
+                int(run.get("history", 0)),
+                episodes,
+                first,
+                residual_law(run.get("residual")),
             )
             for row in table:
                 row["wall_minutes"] = _wall_minutes(run_dir, Path(row["path"]))
@@ -137,6 +144,7 @@ def ship(
                 name=f"{name} ({label})",
                 history=hist,
                 formulation=entry["run"]["env_id"],
+                residual=residual_law(entry["run"].get("residual")),
             )
         )
     board = run_leaderboard(

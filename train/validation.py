@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 import segway_env  # noqa: F401 - registers the ids
 from agents.algorithms import algorithm_class
 from agents.sb3_agent import SB3Agent
+from baselines.residual import ResidualLaw
 from segway_env.randomisation import VALIDATION_SEED
 from train.checkpoints import list_checkpoints, statistics_of
 
@@ -42,8 +43,13 @@ __all__ = [
 ]
 
 
-def checkpoint_agent(zip_path: Path, algo: str, env_id: str, history: int) -> SB3Agent:
-    """The agent of one checkpoint ``model_<steps>_steps.zip`` with its ``vecnormalize_<steps>_steps.pkl``."""
+def checkpoint_agent(
+    zip_path: Path, algo: str, env_id: str, history: int, residual: ResidualLaw | None = None
+) -> SB3Agent:
+    """The agent of one checkpoint ``model_<steps>_steps.zip`` with its ``vecnormalize_<steps>_steps.pkl``.
+
+    ``residual``: the base law of a residual run (``run.json``'s ``"residual"``), added to the policy's action.
+    """
     vn_path = statistics_of(zip_path)  # a ValueError for a file not named as a checkpoint
     model = algorithm_class(algo).load(zip_path, device="cpu")
     normalizer = None
@@ -52,7 +58,7 @@ def checkpoint_agent(zip_path: Path, algo: str, env_id: str, history: int) -> SB
             normalizer = pickle.load(fh)
         normalizer.training = False
         normalizer.norm_reward = False
-    return SB3Agent(model, env_id, normalizer, name=zip_path.stem, history=history)
+    return SB3Agent(model, env_id, normalizer, name=zip_path.stem, history=history, residual=residual)
 
 
 def play_episodes(agent: Any, envs: list[Any], obs: NDArray[Any]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
@@ -136,17 +142,24 @@ def validation_suite(agent: Any, env_id: str, episodes: int = 40, seed: int = VA
 
 
 def select_v1_checkpoint(
-    run_dir: Path, algo: str, env_id: str, history: int, episodes: int = 40, first: int = 0
+    run_dir: Path,
+    algo: str,
+    env_id: str,
+    history: int,
+    episodes: int = 40,
+    first: int = 0,
+    residual: ResidualLaw | None = None,
 ) -> tuple[Path, list[dict[str, Any]]]:
     """The checkpoint of ``run_dir`` with the best suite return among those of ``first`` steps or more.
 
-    The last checkpoint is always scored, so ``first`` beyond it still gives one candidate.
+    The last checkpoint is always scored, so ``first`` beyond it still gives one candidate; a
+    residual run's checkpoints are scored with their base law (``residual``) under them.
     """
     found = _checkpoints(run_dir)
     picked = [(steps, path) for steps, path in found if steps >= first] or found[-1:]
     table = []
     for steps, path in picked:
-        row = validation_suite(checkpoint_agent(path, algo, env_id, history), env_id, episodes)
+        row = validation_suite(checkpoint_agent(path, algo, env_id, history, residual), env_id, episodes)
         table.append({"timesteps": steps, "path": str(path), **row})
     best = max(table, key=lambda r: float(r["mean_return"]))
     return Path(str(best["path"])), table

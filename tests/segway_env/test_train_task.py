@@ -177,3 +177,50 @@ def test_training_references_from_a_dict() -> None:
     assert min(tilts) >= 0.2 and max(tilts) <= 0.25
     with pytest.raises(ValueError, match=r"unknown fields \['tilt_prob'\]"):
         gym.make("SegwayTrain-v0", training_references={"tilt_prob": 0.3})
+
+
+@pytest.mark.parametrize("randomise", [False, True])
+def test_the_residual_task_passes_both_checkers(randomise: bool) -> None:
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = gym.make("SegwayTrain-v0", randomise=randomise, residual="lqr-ff", residual_scale=0.5)
+    check_env(env.unwrapped, skip_render_check=True)
+    sb3_checker.check_env(env.unwrapped)
+
+
+def test_a_zero_residual_is_lqr_ff_and_the_action_moves_it_by_the_scale() -> None:
+    """With ``a = 0`` the residual task replays lqr-ff's episode on the plain task, noise family included."""
+    from baselines import LQRFeedForwardAgent
+
+    lqr_ff = LQRFeedForwardAgent()
+    plain = gym.make("SegwayTrain-v0")
+    residual = gym.make("SegwayTrain-v0", residual="lqr-ff", residual_scale=0.5)
+    for seed in range(1_000_000, 1_000_004):
+        obs, _ = plain.reset(seed=seed)
+        mirror, _ = residual.reset(seed=seed)
+        for _ in range(200):
+            action, _ = lqr_ff.predict(_v0_observation(obs))
+            obs, reward, terminated, truncated, _ = plain.step(action)
+            mirror, mirror_reward, *_, info = residual.step(np.zeros(1, dtype=np.float32))
+            np.testing.assert_allclose(mirror, obs, atol=1e-4)
+            assert mirror_reward == pytest.approx(reward, abs=1e-4)
+            if terminated or truncated:
+                break
+    nominal = gym.make("SegwayTrain-v0", randomise=False, residual="lqr-ff", residual_scale=0.5)
+    max_force = nominal.unwrapped._base().config.max_force
+    for action in (0.2, -1.0):
+        obs, _ = nominal.reset(seed=1_000_010)
+        base = float(nominal.unwrapped.residual.base_action(obs))
+        *_, info = nominal.step(np.array([action], dtype=np.float32))
+        assert info["base_action"] == pytest.approx(base)
+        assert info["force"] == pytest.approx(np.clip(base + 0.5 * action, -1, 1) * max_force, rel=1e-5)
+
+
+def test_bad_residual_settings_are_named() -> None:
+    with pytest.raises(ValueError, match="residual must be one of"):
+        gym.make("SegwayTrain-v0", residual="mpc")
+    with pytest.raises(ValueError, match="residual_scale"):
+        gym.make("SegwayTrain-v0", residual="lqr-ff", residual_scale=2.0)
+    with pytest.raises(ValueError, match="needs residual='lqr-ff'"):
+        gym.make("SegwayTrain-v0", residual_scale=0.5)
+    with pytest.raises(ValueError, match="needs observe='state'"):
+        gym.make("SegwayTrain-v0", observe="measured", residual="lqr-ff")
