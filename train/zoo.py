@@ -61,8 +61,34 @@ _ARS_RECIPE = ARSConfig(
 )
 _ARS_SEEDS = (0, 1, 2)  # the median by validation is shipped
 
+#: The ``ppo-residual`` recipe over the ``SegwayTrain-v0`` PPO entry: a residual on ``lqr-ff``
+#: (``clip(a_lqr-ff + 0.5 a, −1, 1)``, :mod:`baselines.residual`) exploring gently (σ = e⁻³ ≈ 0.05)
+#: around a law that already balances, every start kept, training steps up to 2.5 m (the default
+#: draws stop at 1.5 m, short of the long steps where the linear law saturates; agents/zoo/RECIPE.md).
+_RESIDUAL_RECIPE: dict[str, Any] = {
+    "n_timesteps": 600_000,
+    "env_kwargs": {
+        "residual": "lqr-ff",
+        "residual_scale": 0.5,
+        "training_references": {"step_amplitude": [0.2, 2.5]},
+    },
+    "policy_kwargs": {"net_arch": [64, 64], "activation_fn": "tanh", "log_std_init": -3.0},
+    "gamma": 0.995,
+    "gae_lambda": 0.98,
+}
+
 ZOO = (
     ZooEntry("ppo", "ppo", "SegwayTrain-v0", trainer="train.ship", seeds=(100, 101, 102), first=400_000),
+    ZooEntry(
+        "ppo-residual",
+        "ppo",
+        "SegwayTrain-v0",
+        overrides=_RESIDUAL_RECIPE,
+        trainer="train.ship",
+        seeds=(200, 201, 202),
+        validation_episodes=40,
+        first=400_000,
+    ),
     ZooEntry("sac", "sac", "SegwayTrain-v0", trainer="train.ship", seeds=(0, 1, 2), first=80_000),
     ZooEntry("ars-linear", "ars-linear", "Segway-v1", trainer="train.ars", ars=_ARS_RECIPE, seeds=_ARS_SEEDS),
     ZooEntry(

@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 
 from agents.linear_policy import position_entries
+from agents.sb3_agent import SB3Agent
 from agents.zoo import ZOO_DIR, load_zoo_agent
+from baselines.residual import ResidualLaw
+from eval.registry import agent_kind
 from train.step_check import step_table
 
 
@@ -53,3 +56,15 @@ def test_the_sb3_entries_ship_their_median_seed_on_the_training_task_with_their_
         assert run["env_id"] == "SegwayTrain-v0" and run["algo"] == name
         assert run["cpu_seconds"] > 0 and run["timesteps"] > 0
     assert agent.training_budget is not None and agent.training_budget["env_steps"] > 0
+
+
+def test_the_residual_entry_is_a_hybrid_on_lqr_ff_in_every_seed() -> None:
+    agent = load_zoo_agent("ppo-residual")
+    assert isinstance(agent, SB3Agent)
+    assert agent_kind("ppo-residual", agent) == "hybrid"
+    assert len(agent.seed_variants) == 2
+    for one in (agent, *agent.seed_variants.values()):
+        assert one.kind == "hybrid" and one.residual == ResidualLaw("lqr-ff", 0.5)
+    seeds = json.loads((ZOO_DIR / "ppo-residual" / "seeds.json").read_text())
+    ranked = sorted(seeds["seeds"], key=lambda k: (seeds["seeds"][k]["validation"]["mean_return"], k))
+    assert seeds["shipped"] == agent.seed_label == ranked[1]
