@@ -264,7 +264,7 @@ class SB3Agent:
                 residual=residual,
             )
         else:
-            agent = cls(model, run["env_id"], normalizer, name or directory.name, history=history)
+            agent = cls(model, run["env_id"], normalizer, name or directory.name, history=history, residual=residual)
         if "seed" in run:
             agent.seed_label = f"seed {run['seed']}"
         from agents.budget import training_budget

@@ -74,3 +74,17 @@ def test_a_residual_needs_a_memoryless_state_model(run_dir: Path) -> None:
         SB3Agent(agent.model, "SegwayMeasured-v0", formulation="SegwayMeasured-v1", residual=agent.residual)
     with pytest.raises(ValueError, match="needs a memoryless model"):
         SB3Agent(agent.model, "Segway-v0", residual=agent.residual)
+
+
+def test_a_run_record_with_a_residual_on_another_env_is_refused(run_dir: Path, tmp_path: Path) -> None:
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(run_dir, copy)
+    run = json.loads((copy / "run.json").read_text())
+    (copy / "run.json").write_text(json.dumps({**run, "env_id": "Segway-v0"}))
+    with pytest.raises(ValueError, match="needs a memoryless model on -v1 state observations"):
+        SB3Agent.load(copy)
+    (copy / "run.json").write_text(json.dumps({**run, "residual": {"law": "pid"}}))
+    with pytest.raises(ValueError, match="residual must be one of"):
+        SB3Agent.load(copy)
