@@ -83,7 +83,7 @@ def plot_seed_curves(
     target: Path,
     title: str,
     ylabel: str = "validation return (-v1 suite)",
-    time_label: str = "wall-clock minutes (1 torch thread, nice 10, shared 2-core machine)",
+    time_label: str = "wall-clock minutes of training (one torch thread)",
 ) -> Path:
     """Validation score (``mean_return``) of every seed against env steps and against time (``wall_minutes``)."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
@@ -93,6 +93,7 @@ def plot_seed_curves(
         axes[0].plot(steps, ret, "o-", ms=3, label=label)
         axes[1].plot([r["wall_minutes"] for r in rows], ret, "o-", ms=3, label=label)
     axes[0].set_xlabel("environment steps")
+    axes[0].ticklabel_format(axis="x", style="sci", scilimits=(0, 0))  # 1.2e5 ..., never 120000130000
     axes[1].set_xlabel(time_label)
     for ax in axes:
         ax.set_ylabel(ylabel)

@@ -1,12 +1,16 @@
 algo: sac
 env_id: SegwayTrain-v0
-n_timesteps: 120000
+n_timesteps: 200000
 n_envs: 4
 policy: MlpPolicy
 normalize: true
 normalize_kwargs:
   norm_reward: false
-env_kwargs: {}
+env_kwargs:
+  training_references:
+    position_offset:
+    - 0.0
+    - 1.5
 policy_kwargs:
   net_arch:
   - 64
@@ -23,4 +27,4 @@ hyperparams:
   ent_coef: auto
 history: 0
 eval_freq: 0
-checkpoint_freq: 10000
+checkpoint_freq: 20000

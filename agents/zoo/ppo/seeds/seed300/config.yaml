@@ -1,12 +1,17 @@
 algo: ppo
 env_id: SegwayTrain-v0
-n_timesteps: 600000
+n_timesteps: 2000000
 n_envs: 8
 policy: MlpPolicy
 normalize: true
 normalize_kwargs:
   norm_reward: false
-env_kwargs: {}
+env_kwargs:
+  start_margin: 0.9
+  training_references:
+    position_offset:
+    - 0.0
+    - 1.5
 policy_kwargs:
   net_arch:
   - 64
@@ -16,8 +21,8 @@ policy_kwargs:
 hyperparams:
   n_steps: 512
   batch_size: 256
-  gamma: 0.99
-  gae_lambda: 0.95
+  gamma: 0.995
+  gae_lambda: 0.98
   n_epochs: 10
   learning_rate: 0.0003
   ent_coef: 0.0
@@ -25,4 +30,4 @@ hyperparams:
   max_grad_norm: 0.5
 history: 0
 eval_freq: 0
-checkpoint_freq: 50000
+checkpoint_freq: 100000
