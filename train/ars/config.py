@@ -19,8 +19,9 @@ FloatArray = NDArray[np.float64]
 OBJECTIVES = ("log-J", "J")
 """``log-J``: the mean of ``ln J`` over a policy's episodes (the board's geometric-mean scale); ``J``: the mean ``J``."""
 MIXES = ("variants", "board")
-#: ``mix="board"``: each family's share of the board's ten default scenarios (nominal dynamics in step, sine,
-#: square, mass-sweep and tilt; one scenario each for the others); a family's variants split its share.
+#: ``mix="board"``: each family's share of the ten default scenarios the board had when the mix was written
+#: (nominal dynamics in step, sine, square, mass-sweep and tilt; one scenario each for the others; the later
+#: ``tilt-edge`` and ``heavy-step`` are not in it); a family's variants split its share.
 BOARD_FAMILY_SHARES = {"nominal": 5.0, "push": 1.0, "noise": 1.0, "delay": 1.0, "saturation": 1.0, "mass-step": 1.0}
 
 
