@@ -104,11 +104,23 @@ def test_a_model_file_is_loaded_with_the_statistics_beside_it() -> None:
     np.testing.assert_array_equal(agent.predict(obs)[0], reference.predict(obs)[0])
 
 
+def _strip_bundle(model_zip: Path) -> None:
+    """Make ``model_zip`` a bare SB3 file: drop the ``segway-gym/`` members :mod:`agents.bundle` adds."""
+    import zipfile
+
+    with zipfile.ZipFile(model_zip) as source:
+        members = [(i, source.read(i.filename)) for i in source.infolist() if not i.filename.startswith("segway-gym/")]
+    with zipfile.ZipFile(model_zip, "w", zipfile.ZIP_DEFLATED) as target:
+        for info, data in members:
+            target.writestr(info, data)
+
+
 def test_a_model_file_whose_statistics_cannot_be_attached_is_refused_with_the_command(tmp_path: Path) -> None:
     from eval.registry import resolve_agent
 
     run = _copy_entry("sac", tmp_path / "run")
     (run / "run.json").unlink()
+    _strip_bundle(run / "model.zip")  # a file from before agents.bundle, or from plain SB3
     with pytest.raises(AgentLoadError, match=r"vecnormalize\.pkl\) but no run\.json") as info:
         resolve_agent(str(run / "model.zip"))
     assert f"""echo '{{"algo": "sac", "env_id": "Segway-v0"}}' > {run}/run.json""" in str(info.value)
