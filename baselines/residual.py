@@ -82,8 +82,14 @@ class ResidualLaw:
 
     def combine(self, observation: NDArray[Any], policy_action: NDArray[Any]) -> NDArray[np.float32]:
         """``clip(a_base(o) + scale · a_policy, −1, 1)``: ``(n, 1)`` for ``(n, 6)`` observations, ``(1,)`` for one."""
-        base = self.base_action(observation)
-        policy = np.asarray(policy_action, dtype=np.float64).reshape(base.shape)
+        return self.apply(self.base_action(observation), policy_action)
+
+    def apply(self, base: NDArray[np.float64], policy_action: NDArray[Any]) -> NDArray[np.float32]:
+        """:meth:`combine` from the base action ``base`` (:meth:`base_action`) already computed.
+
+        The policy's action is clipped to its space ``[−1, 1]`` first, as the env would clip it.
+        """
+        policy = np.clip(np.asarray(policy_action, dtype=np.float64).reshape(base.shape), -1.0, 1.0)
         return np.clip(base + self.scale * policy, -1.0, 1.0).astype(np.float32)[..., None]
 
     def to_dict(self) -> dict[str, Any]:

@@ -235,8 +235,9 @@ class SegwayTrainEnv(gym.Env[ObsArray, NDArray[np.float32]]):
         if self.residual is not None:
             if self._obs is None:
                 raise RuntimeError("SegwayTrainEnv.step before reset: call reset() first")
-            base = float(self.residual.base_action(self._obs))
-            action = self.residual.combine(self._obs, np.clip(action, -1.0, 1.0))
+            base_action = self.residual.base_action(self._obs)
+            base = float(base_action)
+            action = self.residual.apply(base_action, action)
         obs, minus_cost_dt, terminated, truncated, info = self._inner.step(action)
         self._obs = obs
         if base is not None:
