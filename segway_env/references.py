@@ -140,9 +140,7 @@ class ShiftedReference:
 
     def __call__(self, t: TimeLike) -> tuple[Any, Any]:
         r, rdot = self.base(t)
-        if np.ndim(t) == 0:
-            return float(r) + self.offset, float(rdot)
-        return np.asarray(r, dtype=np.float64) + self.offset, np.asarray(rdot, dtype=np.float64)
+        return _out(t, np.asarray(r, dtype=np.float64) + self.offset, np.asarray(rdot, dtype=np.float64))
 
 
 @dataclass(frozen=True)
