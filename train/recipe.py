@@ -58,14 +58,24 @@ def _interval(score: Any, ci: Any) -> str:
     return f"{float(score):.3f} [{float(ci[0]):.2f}, {float(ci[1]):.2f}]" if ci else f"{float(score):.3f}"
 
 
+def _scored(checkpoints: Any) -> str:
+    """The spread of the validation returns over the checkpoints a seed's selection scored."""
+    if not checkpoints:
+        return "n/a"
+    returns = [float(c["mean_return"]) for c in checkpoints]
+    worst = max(float(c["fall_rate"]) for c in checkpoints)
+    return f"{min(returns):.1f} – {max(returns):.1f} of {len(returns)} ({100 * worst:.0f} %)"
+
+
 def runs_table(entry: Path) -> str:
     """One row per seed of ``entry``: budget, training falls, selection, validation and board score."""
     doc = json.loads((entry / "seeds.json").read_text(encoding="utf-8"))
     shipped = str(doc["shipped"])
     lines = [
         "| seed | env steps | CPU min | env steps / CPU s | wall min | training falls, last 10 % of steps "
-        "| selected checkpoint | validation return (falls) | board overall [95 % CI] |",
-        "|---|---:|---:|---:|---:|---|---:|---|---|",
+        "| selected checkpoint | validation return (falls) | scored checkpoints: validation return, "
+        "lowest – highest (most falls) | board overall [95 % CI] |",
+        "|---|---:|---:|---:|---:|---|---:|---|---|---|",
     ]
     for key, run in doc["seeds"].items():
         label = _seed_label(key) + (" (shipped)" if key == shipped else "")
@@ -82,6 +92,7 @@ def runs_table(entry: Path) -> str:
             f"{100 * float(falls['fall_rate']):.1f} % of {int(falls['episodes'])}",
             f"{int(run['selected_timesteps']):.2e}",
             f"{float(val['mean_return']):.1f} ({100 * float(val['fall_rate']):.0f} %)",
+            _scored(run.get("scored_checkpoints")),
             _interval(board.get("score"), board.get("score_ci")),
         ]
         lines.append("| " + " | ".join(cells) + " |")

@@ -8,10 +8,13 @@ For every seed's run directory (``segway-sweep`` trials or ``segway-train`` runs
 2. the seeds are ranked by their agent's validation return and the **median seed** is shipped to
    ``agents/zoo/<name>/`` (model, statistics, ``run.json``, ``config.yaml``), the other seeds' chosen
    checkpoints to ``agents/zoo/<name>/seeds/seed<k>/`` (the board scores them beside it);
-3. every seed's agent is scored on the board (:func:`eval.leaderboard.run_leaderboard`, without the
-   frequency analysis) for the spread over seeds, written to ``seeds.json`` (with each seed's
-   training budget and its training-episode fall rate over the last 10 % of its steps) beside the
-   shipped agent's ``evaluation.json`` and ``selection.json``;
+3. every seed's agent is scored on the board's default scenarios
+   (:data:`eval.scenarios.DEFAULT_SCENARIOS`, :func:`eval.leaderboard.run_leaderboard` without the
+   frequency analysis) for the spread over seeds, so the shipped seed's overall score is the
+   board's; written to ``seeds.json`` (with each seed's training budget, its training-episode
+   fall rate over the last 10 % of its steps and the validation return of every checkpoint it
+   scored, which shows a relapse) beside the shipped agent's ``evaluation.json`` and
+   ``selection.json``;
 4. ``training_curve.png`` plots every seed's validation return against env steps and against
    wall-clock minutes of its (one-thread) training process.
 
@@ -32,7 +35,7 @@ from agents.sb3_agent import SB3Agent
 from agents.zoo import ZOO_DIR
 from baselines.residual import residual_law
 from eval.leaderboard import run_leaderboard
-from eval.scenarios import SCENARIO_NAMES
+from eval.scenarios import DEFAULT_SCENARIOS
 from segway_env.formulation import BASE_IDS
 from train.artefacts import write_json_atomic
 from train.curve import training_fall_rate
@@ -148,7 +151,7 @@ def ship(
             )
         )
     board = run_leaderboard(
-        agents, scenarios or SCENARIO_NAMES, episodes=board_episodes, frequency=False, progress=False
+        agents, scenarios or DEFAULT_SCENARIOS, episodes=board_episodes, frequency=False, progress=False
     )
     rows = {row["agent"]: row for row in board.document["rows"]}
     seeds = {
@@ -160,6 +163,9 @@ def ship(
             "training_fall_rate_last_10pct": training_fall_rate(Path(entry["run_dir"])),
             "selected_timesteps": int(entry["validation"]["timesteps"]),
             "validation": {k: v for k, v in entry["validation"].items() if k != "path"},
+            "scored_checkpoints": [
+                {k: row[k] for k in ("timesteps", "mean_return", "fall_rate")} for row in entry["checkpoints"]
+            ],
             "board": rows[f"{name} ({label})"],
         }
         for label, entry in chosen.items()

@@ -49,3 +49,20 @@ def test_missing_markers_are_named(tmp_path: Path) -> None:
         render_recipe("no block", tmp_path)
     (tmp_path / "RECIPE.md").write_text("no block\n", encoding="utf-8")
     assert main(["--zoo-dir", str(tmp_path)]) == 2
+
+
+def test_the_runs_table_shows_the_spread_over_the_scored_checkpoints(tmp_path: Path) -> None:
+    zoo = _zoo_copy(tmp_path)
+    path = zoo / "ppo" / "seeds.json"
+    seeds = json.loads(path.read_text(encoding="utf-8"))
+    first, *rest = seeds["seeds"]
+    seeds["seeds"][first]["scored_checkpoints"] = [
+        {"timesteps": 100, "mean_return": 850.25, "fall_rate": 0.1},
+        {"timesteps": 200, "mean_return": 612.0, "fall_rate": 0.35},
+    ]
+    for key in rest:
+        seeds["seeds"][key].pop("scored_checkpoints", None)
+    path.write_text(json.dumps(seeds), encoding="utf-8")
+    runs = render_recipe(f"{BEGIN}\n{END}\n", zoo).split("### `ppo`: runs")[1].split("\n\n")[1].splitlines()[2:]
+    assert "| 612.0 – 850.2 of 2 (35 %) |" in runs[0]
+    assert all("| n/a |" in row for row in runs[1:])

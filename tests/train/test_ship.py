@@ -124,3 +124,21 @@ def test_ship_reuses_a_seed_scored_before(runs: list[Path], tmp_path: Path) -> N
     stamp = cache.stat().st_mtime_ns
     ship("tiny-v1", runs[:1], tmp_path, episodes=2, board_episodes=1, scenarios=("step",))
     assert cache.stat().st_mtime_ns == stamp
+
+
+def test_ship_scores_seeds_on_the_boards_default_scenarios(
+    runs: list[Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the seeds' overall scores in seeds.json are the board's only if they are taken on its scenarios
+    import train.ship as ship_module
+    from eval.scenarios import DEFAULT_SCENARIOS
+
+    asked: list[tuple[str, ...]] = []
+
+    def recording(agents: list[SB3Agent], scenarios: tuple[str, ...], **kwargs: object) -> object:
+        asked.append(tuple(scenarios))
+        return run_leaderboard(agents, ("step",), **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(ship_module, "run_leaderboard", recording)
+    ship("tiny-v1", runs[:1], tmp_path, episodes=2, board_episodes=1)
+    assert asked == [tuple(DEFAULT_SCENARIOS)]
