@@ -219,7 +219,8 @@ def _kernel_runner(num_envs: int, steps: int, seed: int) -> Callable[[], float]:
     args = (np.zeros(n), env._all, env._states.copy(), env._masses, np.zeros(n), k, env._r_now.copy(),
             env._rd_now.copy(), env._delay, 0, t.times, env._ref_index, t.r, t.rd, env._mixtures, env._counts,
             env._no_noise, env.config.noise_std, env._obs_high, env._c, 1000, out, obs, state_out, np.empty(n),
-            flags[0], flags[1], flags[2], env._no_rows, env._no_u, env._d, env._no_noise, env._mass_stepped.copy())  # fmt: skip
+            flags[0], flags[1], flags[2], env._no_rows, env._no_u, env._d, env._no_noise, env._mass_stepped.copy(),
+            np.empty(n, dtype=np.int64))  # fmt: skip
 
     def run() -> float:
         start = time.perf_counter()

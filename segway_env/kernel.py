@@ -203,17 +203,22 @@ def _write_obs(
     """
     d = obs.shape[1] - 2
     if d == 4:
-        obs[oi, 0] = np.float32(x + noise[zi, 0] * std[0])
-        obs[oi, 1] = np.float32(v + noise[zi, 1] * std[1])
-        obs[oi, 2] = np.float32(th + noise[zi, 2] * std[2])
-        obs[oi, 3] = np.float32(w + noise[zi, 3] * std[3])
+        obs[oi, 0] = _clipped(x + noise[zi, 0] * std[0], high[0])
+        obs[oi, 1] = _clipped(v + noise[zi, 1] * std[1], high[1])
+        obs[oi, 2] = _clipped(th + noise[zi, 2] * std[2], high[2])
+        obs[oi, 3] = _clipped(w + noise[zi, 3] * std[3], high[3])
     else:
-        obs[oi, 0] = np.float32(x + noise[zi, 0] * std[0])
-        obs[oi, 1] = np.float32(th + noise[zi, 1] * std[1])
-    obs[oi, d] = np.float32(r)
-    obs[oi, d + 1] = np.float32(rd)
-    for q in range(d + 2):
-        obs[oi, q] = min(max(obs[oi, q], -high[q]), high[q])
+        obs[oi, 0] = _clipped(x + noise[zi, 0] * std[0], high[0])
+        obs[oi, 1] = _clipped(th + noise[zi, 1] * std[1], high[1])
+    obs[oi, d] = _clipped(r, high[d])
+    obs[oi, d + 1] = _clipped(rd, high[d + 1])
+
+
+@_inline
+def _clipped(value: float, high: Any) -> Any:
+    """``value`` as float32, clipped to ``±high`` (float32): computed before it is stored (no store, then load)."""
+    f = np.float32(value)
+    return min(max(f, -high), high)
 
 
 @_compiled

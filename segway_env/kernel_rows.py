@@ -10,9 +10,11 @@ period's start, a branch-free RK4 pass the compiler vectorises, the fall and the
 reference (a table row, or the row's mixture: the segment search per row, then
 :func:`~segway_env.references.mixture_value` in a branch-free pass), the float32 observation,
 and the row's report: reward, ``terminated``, ``truncated``, ``done`` and the ``info`` columns of
-:data:`segway_env.layout.ROW_INFO`. After the chunks, the rows that start an episode this step
-are installed from uniform numbers (:func:`install_uniform`'s loop): the vector env draws those
-numbers with one ``Generator.random`` call, so a step with resets is still one compiled call.
+:data:`segway_env.layout.ROW_INFO`. Then, still in the chunk (on its thread), the chunk's rows
+that start an episode this step are installed from uniform numbers (:func:`install_uniform`'s
+loop): the vector env draws those numbers with one ``Generator.random`` call, so a step with
+resets is still one compiled call. Last, a serial pass lists the rows that are done (the next
+step's starts), so the vector env needs no pass of its own to find them.
 
 The states are column-wise, ``(4, n)``; ``out`` is ``(len(ROW_INFO), n)``. Every formula is the
 single env's (:mod:`segway_env.kernel` inlines them from their modules), so each row is the
@@ -55,6 +57,7 @@ __all__ = [
     "fill_mixtures",
     "install_rows",
     "install_uniform",
+    "load_actions",
     "step_rows",
     "step_rows_serial",
     "warm_up",
@@ -83,6 +86,17 @@ def fill_mixtures(
             u, i * cols, k * cols, cols, horizon, max_level, max_amplitude, omega_low, omega_high, segment_low,
             segment_high, sine_probability, mix, i,
         )  # fmt: skip
+
+
+@_compiled
+def load_actions(actions: Any, out: Any) -> int:
+    """Copy ``actions`` (1-D, float32 or float64) into ``out`` as float64; return how many are not finite."""
+    bad = 0
+    for i in range(actions.shape[0]):
+        value = np.float64(actions[i])
+        out[i] = value
+        bad += 0 if value - value == 0.0 else 1
+    return bad
 
 
 @_inline
@@ -152,22 +166,24 @@ def install_rows(
 
 @_inline
 def _install_uniform(
-    rows: Any, u: Any, d: Any, kc: Any, states: Any, masses: Any, k: Any, mass_stepped: Any, delay: Any,
-    mixtures: Any, counts: Any, ref_index: Any, times: Any, tables_r: Any, tables_rd: Any, r_now: Any, rd_now: Any,
-    noise: Any, std: Any, high: Any, obs: Any, out: Any, state_out: Any,
+    rows: Any, first: int, last: int, u: Any, d: Any, kc: Any, states: Any, masses: Any, k: Any, mass_stepped: Any,
+    delay: Any, mixtures: Any, counts: Any, ref_index: Any, times: Any, tables_r: Any, tables_rd: Any, r_now: Any,
+    rd_now: Any, noise: Any, std: Any, high: Any, obs: Any, out: Any, state_out: Any,
 ) -> None:  # fmt: skip
-    """Episode starts of ``rows`` (m of them) from ``u``, the m·(4 + masses + 5·S) numbers of one ``Generator.random``.
+    """Episode starts of ``rows[first:last]`` of ``rows`` (m in all) from ``u``, the m·(4 + masses + 5·S)
+    numbers of one ``Generator.random``.
 
     The order of ``segway_env.episode.draw_starts`` for m plain rows with random references: the
     states ``(m, 4)``, the masses ``(m,)`` (when ``d`` draws them), the five mixture blocks
     ``(m, S)``; ``low + (high - low) · u`` is ``Generator.uniform``'s arithmetic, so these are the
-    numbers of those separate calls. ``d`` is :func:`segway_env.layout.start_constants`.
+    numbers of those separate calls. ``d`` is :func:`segway_env.layout.start_constants`. Start
+    ``j`` reads only its own numbers, so any slice of the starts can be installed apart.
     """
     m = rows.shape[0]
     scale, cols = d[_SCALE], int(d[_COLUMNS])
     n_mass = m if d[_MASS_DRAWN] != 0.0 else 0
     low, high_mass = d[_MASS_LOW], d[_MASS_HIGH]
-    for j in range(m):
+    for j in range(first, last):
         i = rows[j]
         for q in range(4):
             states[q, i] = -scale + (scale - -scale) * u[4 * j + q]
@@ -184,15 +200,28 @@ def _install_uniform(
 
 
 @_compiled
+def _install_range(
+    rows: Any, first: int, last: int, u: Any, d: Any, states: Any, masses: Any, k: Any, mass_stepped: Any,
+    delay: Any, mixtures: Any, counts: Any, ref_index: Any, times: Any, tables_r: Any, tables_rd: Any, r_now: Any,
+    rd_now: Any, noise: Any, std: Any, high: Any, obs: Any, c: Any, out: Any, state_out: Any,
+) -> None:  # fmt: skip
+    """:func:`install_uniform` of the starts ``first:last`` of ``rows`` alone (one chunk's, in :func:`step_rows`)."""
+    _install_uniform(
+        rows, first, last, u, d, _constants(c), states, masses, k, mass_stepped, delay, mixtures, counts, ref_index,
+        times, tables_r, tables_rd, r_now, rd_now, noise, std, high, obs, out, state_out,
+    )  # fmt: skip
+
+
+@_compiled
 def install_uniform(
     rows: Any, u: Any, d: Any, states: Any, masses: Any, k: Any, mass_stepped: Any, delay: Any, mixtures: Any,
     counts: Any, ref_index: Any, times: Any, tables_r: Any, tables_rd: Any, r_now: Any, rd_now: Any, noise: Any,
     std: Any, high: Any, obs: Any, c: Any, out: Any, state_out: Any,
 ) -> None:  # fmt: skip
     """Install new episodes on ``rows`` from uniform numbers ``u`` (:func:`_install_uniform`), as :func:`install_rows`."""
-    _install_uniform(
-        rows, u, d, _constants(c), states, masses, k, mass_stepped, delay, mixtures, counts, ref_index, times,
-        tables_r, tables_rd, r_now, rd_now, noise, std, high, obs, out, state_out,
+    _install_range(
+        rows, 0, rows.shape[0], u, d, states, masses, k, mass_stepped, delay, mixtures, counts, ref_index, times,
+        tables_r, tables_rd, r_now, rd_now, noise, std, high, obs, c, out, state_out,
     )  # fmt: skip
 
 
@@ -332,10 +361,11 @@ def _step_rows(
     delay: Any, delay_pos: int, times: Any, ref_index: Any, tables_r: Any, tables_rd: Any, mixtures: Any,
     counts: Any, noise: Any, std: Any, high: Any, c: Any, max_steps: int, out: Any, obs: Any, state_out: Any,
     reward: Any, terminated: Any, truncated: Any, done: Any, rows: Any, u: Any, d: Any, reset_noise: Any,
-    mass_stepped: Any,
-) -> None:  # fmt: skip
+    mass_stepped: Any, done_rows: Any,
+) -> int:  # fmt: skip
     """One period of every active row, in place (the vector env's step; the caller checks that the
-    actions are finite).
+    actions are finite); returns how many rows are done, whose indices it writes, ascending, into
+    ``done_rows[:count]``.
 
     Per row ``i``: the action is clipped, saturated and, with ``delay`` of shape ``(n, D)``,
     exchanged for the force of ``D`` periods ago; :func:`~segway_env.kernel.period` from
@@ -347,8 +377,9 @@ def _step_rows(
     max_steps``) and ``done`` (either) the step's flags. Inactive rows (being reset) keep their
     state, step index, delay line and reference and report reward 0, not done; their observation is
     overwritten (the caller installs them right after: every inactive row starts an episode). Then
-    ``rows`` start new episodes from ``u`` (:func:`install_uniform`, with ``d`` and the noise
-    ``reset_noise``; their ``mass_stepped`` flag is cleared); pass an empty ``rows`` to start none.
+    ``rows`` (ascending) start new episodes from ``u`` (:func:`install_uniform`, with ``d`` and
+    the noise ``reset_noise``; their ``mass_stepped`` flag is cleared), each in its chunk right
+    after the chunk's periods; pass an empty ``rows`` to start none.
 
     Compiled twice (:func:`step_rows` over numba's threads, :func:`step_rows_serial` on the
     calling thread); both run chunks of :data:`CHUNK_ROWS` rows through one compiled chunk
@@ -358,16 +389,24 @@ def _step_rows(
     chunks = (n + CHUNK_ROWS - 1) // CHUNK_ROWS
     for chunk in numba.prange(chunks):
         lo = chunk * CHUNK_ROWS
+        hi = min(n, lo + CHUNK_ROWS)
         _step_chunk(
-            lo, min(n, lo + CHUNK_ROWS), actions, active, states, masses, push, k, r_now, rd_now, delay, delay_pos,
-            times, ref_index, tables_r, tables_rd, mixtures, counts, noise, std, high, c, max_steps, out, obs,
-            state_out, reward, terminated, truncated, done,
+            lo, hi, actions, active, states, masses, push, k, r_now, rd_now, delay, delay_pos, times, ref_index,
+            tables_r, tables_rd, mixtures, counts, noise, std, high, c, max_steps, out, obs, state_out, reward,
+            terminated, truncated, done,
         )  # fmt: skip
-    if rows.shape[0] > 0:
-        install_uniform(
-            rows, u, d, states, masses, k, mass_stepped, delay, mixtures, counts, ref_index, times, tables_r,
-            tables_rd, r_now, rd_now, reset_noise, std, high, obs, c, out, state_out,
-        )  # fmt: skip
+        first, last = int(np.searchsorted(rows, lo)), int(np.searchsorted(rows, hi))
+        if last > first:
+            _install_range(
+                rows, first, last, u, d, states, masses, k, mass_stepped, delay, mixtures, counts, ref_index, times,
+                tables_r, tables_rd, r_now, rd_now, reset_noise, std, high, obs, c, out, state_out,
+            )  # fmt: skip
+    count = 0
+    for i in range(n):
+        if done[i]:
+            done_rows[count] = i
+            count += 1
+    return count
 
 
 def _named(fn: Any, name: str) -> Any:
@@ -387,6 +426,8 @@ refresh_cache(
         fill_mixtures,
         install_rows,
         install_uniform,
+        _install_range,
+        load_actions,
         _physics,
         _next_reference,
         _report,
@@ -437,9 +478,11 @@ def _warm_up_rows() -> None:
         one, u, d, states, np.ones(1), one.copy(), flag.copy(), np.zeros((1, 0)), mix.copy(), one + 1, one - 1,
         np.zeros(2), np.zeros((1, 2)), np.zeros((1, 2)), zero, zero, z, std, high, obs, c, out, state_out,
     )  # fmt: skip
+    for dtype in (np.float32, np.float64):
+        load_actions(np.zeros(1, dtype=dtype), np.zeros(1))
     for rows_kernel in (step_rows, step_rows_serial):
         rows_kernel(
             zero, np.ones(1, dtype=np.bool_), states, np.ones(1), zero, one, zero, zero, np.zeros((1, 0)), 0,
             np.zeros(2), one, np.zeros((1, 2)), np.zeros((1, 2)), mix, one + 1, z, std, high, c, 1000, out, obs,
-            state_out, zero.copy(), flag.copy(), flag.copy(), flag.copy(), one[:0], u, d, z, flag.copy(),
+            state_out, zero.copy(), flag.copy(), flag.copy(), flag.copy(), one[:0], u, d, z, flag.copy(), one.copy(),
         )  # fmt: skip

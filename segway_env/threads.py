@@ -44,7 +44,7 @@ MAX_PROBE_CALLS = 2048
 _FIRST_CALLS = 6
 
 Threads = int | Literal["auto"]
-Kernel = Callable[..., None]
+Kernel = Callable[..., Any]
 
 
 def check_threads(threads: object) -> Threads:
@@ -92,30 +92,28 @@ class KernelThreads:
             return True
         return self._mode == 1 and numba.get_num_threads() > 1
 
-    def run(self, serial: Kernel, parallel: Kernel, *args: Any) -> None:
-        """Call ``serial(*args)`` or ``parallel(*args)`` (the same numbers either way)."""
+    def run(self, serial: Kernel, parallel: Kernel, *args: Any) -> Any:
+        """Return ``serial(*args)`` or ``parallel(*args)`` (the same numbers either way)."""
         if self._small or self.threads == 1:
-            serial(*args)
-            return
+            return serial(*args)
         if self.threads != "auto":
             before = numba.get_num_threads()
             numba.set_num_threads(self.threads)
             try:
-                parallel(*args)
+                return parallel(*args)
             finally:
                 numba.set_num_threads(before)
-            return
         if numba.get_num_threads() == 1:
-            serial(*args)
-            return
+            return serial(*args)
         self._calls += 1
         if self._calls <= _FIRST_CALLS:
             use = self._calls % 2
         else:
             use = 1 - self._mode if self._calls - _FIRST_CALLS >= self._interval else self._mode
         start = self._clock()
-        (parallel if use else serial)(*args)
+        result = (parallel if use else serial)(*args)
         self._record(use, self._clock() - start)
+        return result
 
     def _record(self, use: int, seconds: float) -> None:
         previous = self._seconds[use]

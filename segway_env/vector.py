@@ -36,7 +36,8 @@ Speed
 -----
 One compiled call per step (:func:`segway_env.kernel_rows.step_rows`) does the physics, the
 reward and the flags, the observations and the ``info`` columns of all rows (``info`` entries are
-views of one fresh block per step), and installs the rows that start an episode: with the
+views of one fresh block per step), lists the rows that are done (the next step's starts), and
+installs the rows that start an episode, each in its chunk of rows: with the
 shared generator, a plain reset and the random reference, their starts are one
 ``Generator.random`` block (``draw_starts``' numbers, in its order) turned into states, masses
 and references inside the kernel. Other starts (own generators, options, other references,
@@ -60,20 +61,9 @@ from numpy.typing import NDArray
 
 from segway_env import kernel_rows
 from segway_env.config import ConfigView, EnvConfig
-from segway_env.cost import COST_TERMS
 from segway_env.disturbances import PushSchedule, RandomPushes
 from segway_env.episode import ReferenceTables, Starts, check_options, draw_starts, fixed_push_table
-from segway_env.layout import (
-    FORCE,
-    PUSH,
-    REFERENCE,
-    REFERENCE_RATE,
-    RIDER_MASS,
-    ROW_INFO,
-    TIME,
-    constants,
-    start_constants,
-)
+from segway_env.layout import ROW_INFO, constants, start_constants
 from segway_env.references import mixture_columns
 from segway_env.threads import KernelThreads
 from segway_env.vector_info import add_final, vector_info
@@ -224,6 +214,12 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         self._no_noise = np.zeros((n, self._meas_dim))
         self._obs = np.zeros((n, self._meas_dim + 2), dtype=np.float32)
         self._autoreset = np.zeros(n, dtype=np.bool_)
+        # The rows the next step starts (``np.flatnonzero(self._autoreset)``, listed by the step kernel); None:
+        # from the mask. Two buffers, one per step in turn, so a step never writes the list it reads.
+        self._starting: NDArray[np.int64] | None = None
+        self._done_rows = (np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64))
+        self._steps = 0
+        self._actions = np.empty(n)  # the step's actions as float64
         self._max_steps = self.max_episode_steps if self.max_episode_steps is not None else np.iinfo(np.int64).max
         self._no_push = np.zeros(n)
         self._no_rows = np.zeros(0, dtype=np.int64)
@@ -314,6 +310,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         self._start(rows, parsed, out, state_out)
         self._started = True
         self._autoreset[rows] = False
+        self._starting = None  # the rows to start at the next step: from the mask
         return self._obs.copy(), self._info(rows, out, state_out)
 
     def step(self, actions: NDArray[np.float32]) -> tuple[ObsArray, FloatArray, BoolArray, BoolArray, dict[str, Any]]:
@@ -327,12 +324,15 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
                 f"actions must be a real array of shape ({n}, 1), got shape {a.shape} and dtype {a.dtype}; "
                 f"pass e.g. np.zeros(({n}, 1), dtype=np.float32)"
             )
-        a = np.ascontiguousarray(a.reshape(n), dtype=np.float64)
-        if not np.isfinite(a).all():  # before anything draws or changes
-            bad = np.flatnonzero(~np.isfinite(a))
+        flat = a.reshape(n)
+        if flat.dtype != np.float32 and flat.dtype != np.float64:
+            flat = flat.astype(np.float64)
+        a64 = self._actions
+        if kernel_rows.load_actions(flat, a64):  # before anything draws or changes
+            bad = np.flatnonzero(~np.isfinite(a64))
             raise ValueError(f"actions must be finite, got non-finite values in rows {bad[:10].tolist()}")
         resetting = self._autoreset
-        rows = np.flatnonzero(resetting)
+        rows = np.flatnonzero(resetting) if self._starting is None else self._starting
         active = ~resetting if len(rows) else self._all
         if self.max_episode_steps is None and int(self._k.max()) + 1 >= len(self._tables.times):
             self._grow(int(self._k.max()) + 1)
@@ -352,14 +352,17 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
         reward, flags, done = np.empty(n), np.empty((2, n), dtype=np.bool_), np.empty(n, dtype=np.bool_)
         terminated, truncated = flags
         tables = self._tables
-        self._threads.run(
+        done_rows = self._done_rows[self._steps % 2]  # not the buffer ``rows`` may be a view of
+        self._steps += 1
+        count = self._threads.run(
             kernel_rows.step_rows_serial, kernel_rows.step_rows,
-            a, active, self._states, self._masses, push, self._k, self._r_now, self._rd_now, self._delay,
+            a64, active, self._states, self._masses, push, self._k, self._r_now, self._rd_now, self._delay,
             self._delay_pos, tables.times, self._ref_index, tables.r, tables.rd, self._mixtures, self._counts, z,
             self.config.noise_std, self._obs_high, self._c, self._max_steps, out, self._obs, state_out, reward,
             terminated, truncated, done, rows if fused else self._no_rows, u, self._d, reset_noise,
-            self._mass_stepped,
+            self._mass_stepped, done_rows,
         )  # fmt: skip
+        self._starting = done_rows[:count]
         if self.actuation_delay:
             self._delay_pos = (self._delay_pos + 1) % self.actuation_delay
         if len(rows) and not fused:
@@ -374,6 +377,7 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
             info = self._info(self._rows, out, state_out)
             add_final(info, d, final_obs, final_info, n)
             self._autoreset = np.zeros(n, dtype=np.bool_)
+            self._starting = self._no_rows
         else:
             info = self._info(self._rows, out, state_out)
         return self._obs.copy(), reward, terminated, truncated, info
@@ -570,14 +574,4 @@ class SegwayVectorEnv(ConfigView, VectorEnv[ObsArray, NDArray[np.float32], NDArr
     def _info(self, rows: NDArray[np.int64], out: FloatArray, state_out: FloatArray) -> dict[str, Any]:
         """Vector ``info`` of ``rows`` from this step's block ``out`` (:data:`~segway_env.layout.ROW_INFO`) and
         states ``state_out``, both fresh arrays: every row's entries are views of them."""
-        columns = {
-            "time": out[TIME],
-            "rider_mass": out[RIDER_MASS],
-            "reference": out[REFERENCE],
-            "reference_rate": out[REFERENCE_RATE],
-            "state": state_out,
-            "force": out[FORCE],
-            "push": out[PUSH],
-        }
-        cost = {key: out[j] for j, key in enumerate(COST_TERMS)}
-        return vector_info(rows, self.num_envs, self._all, columns, cost)
+        return vector_info(rows, self.num_envs, self._all, out, state_out)

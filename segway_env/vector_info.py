@@ -7,27 +7,41 @@ all-True array (building a fresh mask per key and step cost as much as the rest 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from segway_env.cost import COST_TERMS
+from segway_env.layout import FORCE, PUSH, REFERENCE, REFERENCE_RATE, RIDER_MASS, TIME
 
 __all__ = ["add_final", "vector_info"]
+
+#: The ``info`` entries taken from rows of the step's block (:data:`segway_env.layout.ROW_INFO`), in order;
+#: ``"state"`` comes from the state block.
+_COLUMNS: tuple[tuple[str, int], ...] = (
+    ("time", TIME),
+    ("rider_mass", RIDER_MASS),
+    ("reference", REFERENCE),
+    ("reference_rate", REFERENCE_RATE),
+    ("state", -1),
+    ("force", FORCE),
+    ("push", PUSH),
+)
+_KEYS = tuple(key for name, _ in _COLUMNS for key in (name, f"_{name}"))
+_COST_KEYS = tuple(key for name in COST_TERMS for key in (name, f"_{name}"))
 
 
 def vector_info(
     rows: NDArray[np.int64],
     n: int,
     all_rows: NDArray[np.bool_],
-    columns: Mapping[str, NDArray[Any]],
-    cost: Mapping[str, NDArray[Any]],
+    out: NDArray[np.float64],
+    state_out: NDArray[np.float64],
 ) -> dict[str, Any]:
-    """``info`` of ``rows`` out of ``n`` from ``columns`` and ``cost`` (float64 arrays over all rows).
+    """``info`` of ``rows`` out of ``n`` from the step's block ``out`` (``(len(ROW_INFO), n)``) and states ``state_out``.
 
-    When ``rows`` are every row, the entries are the arrays themselves (the caller passes fresh
+    When ``rows`` are every row, the entries are views of the two arrays (the caller passes fresh
     ones) and the masks the read-only all-True ``all_rows``; else copies, zero outside ``rows``.
     """
     if len(rows) == n:
@@ -46,15 +60,13 @@ def vector_info(
             full[rows] = source[rows]
             return full
 
-    info: dict[str, Any] = {}
-    for key, value in columns.items():
-        info[key] = pick(value)
-        info[f"_{key}"] = mask
-    cost_info: dict[str, Any] = {}
-    for key in COST_TERMS:
-        cost_info[key] = pick(cost[key])
-        cost_info[f"_{key}"] = mask
-    info["cost"] = cost_info
+    block = list(out)  # one view per row of the block
+    values: list[Any] = [mask] * len(_KEYS)
+    values[::2] = [pick(state_out if j < 0 else block[j]) for _, j in _COLUMNS]
+    costs: list[Any] = [mask] * len(_COST_KEYS)
+    costs[::2] = [pick(block[j]) for j in range(len(COST_TERMS))]
+    info = dict(zip(_KEYS, values, strict=True))
+    info["cost"] = dict(zip(_COST_KEYS, costs, strict=True))
     info["_cost"] = mask
     return info
 
