@@ -5,43 +5,76 @@ on the calling thread and a ``prange`` loop on numba's threads. Both give the sa
 row, so the choice between them changes the speed and nothing else. :class:`KernelThreads` makes
 the choice per step from the ``threads`` setting of the vector env:
 
-- ``"auto"`` (the default): time the step, and run the faster of the two. Each mode's time per
-  call is tracked; the mode not in use is timed again after a number of calls that doubles each
-  time it loses (from :data:`PROBE_CALLS` up to :data:`MAX_PROBE_CALLS`), so a machine whose
-  cores get busy (the parallel loop then waits on threads that other processes hold) falls back
-  to the serial loop within a few calls and stays there, and a machine that becomes idle again
-  gets its threads back.
+- ``"auto"`` (the default): time every step and run the mode that takes less time per call.
+  It starts serial (no other thread needed). The mode in use keeps its last :data:`WINDOW`
+  timings; its time per call is their mean without the slowest (a mean, because throughput is
+  what counts and a parallel loop on busy cores is slow on some calls only; without the slowest,
+  because one preempted call must not decide). Now and then the other mode is *probed*: up to
+  :data:`PROBE_TIMINGS` calls, which take over only if together they took less than as many calls
+  of the mode in use, less :data:`MARGIN`; a probe stops at the call that makes this impossible,
+  so probing the parallel loop on a loaded machine (one call there can cost ten serial ones)
+  costs one call. The interval between probes doubles each time the probed mode loses, from
+  :data:`PROBE_CALLS` up to :data:`MAX_PROBE_CALLS` calls. The parallel loop, the mode that a
+  busy machine can make many times slower, is also probed at once when the median of its last
+  :data:`RECENT` calls rises by :data:`DRIFT` over its median when it was chosen: cores that get
+  busy send the step back to the serial loop within a few calls.
 - ``1``: always the serial loop (nothing runs on other threads).
 - ``k >= 2``: always the parallel loop on ``k`` of numba's threads (at most
   ``numba.config.NUMBA_NUM_THREADS``, set by the environment variable ``NUMBA_NUM_THREADS``
   before numba is imported).
 
 Below :data:`PARALLEL_ROWS` rows the serial loop always runs (a parallel region costs more than
-it saves). numba's threading layer is its own choice (``NUMBA_THREADING_LAYER``: ``omp`` when
-an OpenMP runtime is found, else ``tbb`` or ``workqueue``); GNU OpenMP's worker threads spin
-while they wait (``OMP_WAIT_POLICY=passive`` makes them sleep), which is what makes a parallel
-loop so slow on a loaded machine, and what ``"auto"`` steps around without changing any setting
-of the process.
+it saves).
+
+Threading layer. The parallel loop runs on numba's threading layer, numba's own choice unless
+``NUMBA_THREADING_LAYER`` says otherwise: ``omp`` when an OpenMP runtime is found (GNU OpenMP on
+Linux), else ``tbb`` or ``workqueue``. GNU OpenMP's workers spin on their core while they wait,
+inside a parallel region and for a while after it; on a machine whose cores are busy with other
+processes, a parallel step then waits for workers that are not running and is many times slower
+than the serial loop, which is why ``"auto"`` watches it. Nothing here changes a process-wide
+setting (the same variables steer other OpenMP users of the process, such as torch): a user who
+fixes ``threads=k`` on a shared machine sets ``OMP_WAIT_POLICY=passive`` (workers sleep while
+they wait) or ``NUMBA_THREADING_LAYER=workqueue`` in the environment before the process starts.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numba
 
-__all__ = ["MAX_PROBE_CALLS", "PARALLEL_ROWS", "PROBE_CALLS", "KernelThreads", "check_threads"]
+__all__ = [
+    "DRIFT",
+    "MARGIN",
+    "MAX_PROBE_CALLS",
+    "PARALLEL_ROWS",
+    "PROBE_CALLS",
+    "PROBE_TIMINGS",
+    "RECENT",
+    "WINDOW",
+    "KernelThreads",
+    "check_threads",
+]
 
 #: Rows from which the parallel loop may run (below it a parallel region costs more than it saves).
 PARALLEL_ROWS = 256
-#: Calls between two timings of the mode not in use, after a switch (``threads="auto"``).
+#: Calls of the mode in use between two probes of the other mode, after a switch (``threads="auto"``).
 PROBE_CALLS = 32
-#: The longest interval between two such timings, in calls.
+#: The longest interval between two probes, in calls.
 MAX_PROBE_CALLS = 2048
-#: Calls at the start that alternate the two modes, so each has a time before the choice.
-_FIRST_CALLS = 6
+#: Recent timings of the mode in use: their mean, without the slowest, is its time per call.
+WINDOW = 8
+#: Calls of the other mode in one probe; their total must beat as many calls of the mode in use.
+PROBE_TIMINGS = 4
+#: How much faster (a fraction) the probed mode must be to take over: hysteresis against noise.
+MARGIN = 0.05
+#: The parallel loop in use is probed against the serial one at once when the median of its last
+#: :data:`RECENT` calls exceeds its median when chosen by this fraction (the machine got busy).
+DRIFT = 0.5
+#: Calls in that median (two slow calls of three move it; one preempted call does not).
+RECENT = 3
 
 Threads = int | Literal["auto"]
 Kernel = Callable[..., Any]
@@ -77,15 +110,16 @@ class KernelThreads:
         self.threads = check_threads(threads)
         self._small = rows < PARALLEL_ROWS
         self._clock = clock
-        self._seconds: list[float | None] = [None, None]  # per call: serial, parallel
-        self._mode = 0
-        self._fresh = False  # whether the time of the mode in use was taken since it was chosen
-        self._calls = 0
-        self._interval = PROBE_CALLS
+        self._mode = 0  # serial first: it needs no other thread
+        self._recent: list[float] = []  # the last WINDOW timings of the mode in use, oldest first
+        self._chosen = 0.0  # the median of those timings when the mode in use was last chosen or confirmed
+        self._probe: list[float] | None = None  # the timings of the probe under way, if any
+        self._calls = 0  # calls of the mode in use since the last choice
+        self._interval = WINDOW  # the first probe as soon as the serial loop has a full window
 
     @property
     def parallel(self) -> bool:
-        """Whether the next step (apart from a timing of the other mode) runs the parallel kernel."""
+        """Whether the next step (apart from a probe of the other mode) runs the parallel kernel."""
         if self._small or self.threads == 1:
             return False
         if self.threads != "auto":
@@ -105,34 +139,62 @@ class KernelThreads:
                 numba.set_num_threads(before)
         if numba.get_num_threads() == 1:
             return serial(*args)
-        self._calls += 1
-        if self._calls <= _FIRST_CALLS:
-            use = self._calls % 2
-        else:
-            use = 1 - self._mode if self._calls - _FIRST_CALLS >= self._interval else self._mode
+        use = self._mode if self._probe is None else 1 - self._mode
         start = self._clock()
         result = (parallel if use else serial)(*args)
-        self._record(use, self._clock() - start)
+        seconds = self._clock() - start
+        if self._probe is None:
+            self._record(seconds)
+        else:
+            self._probed(seconds)
         return result
 
-    def _record(self, use: int, seconds: float) -> None:
-        previous = self._seconds[use]
-        if use == self._mode and previous is not None and self._fresh:
-            self._seconds[use] = previous + 0.25 * (seconds - previous)  # smoothed: it runs every call
+    def _record(self, seconds: float) -> None:
+        """A timing of the mode in use: keep the window; start a probe when one is due, or when the parallel
+        loop got slow."""
+        recent = self._recent
+        recent.append(seconds)
+        if len(recent) > WINDOW:
+            del recent[0]
+        self._calls += 1
+        if len(recent) < WINDOW:
+            return
+        if not self._chosen:
+            self._chosen = _median(recent)
+        due = self._calls >= self._interval
+        if due or (self._mode == 1 and _median(recent[-RECENT:]) > (1.0 + DRIFT) * self._chosen):
+            self._probe = []
+
+    def _probed(self, seconds: float) -> None:
+        """A timing of the other mode in a probe: it takes over if its calls took less time in all than as many
+        calls of the mode in use, less :data:`MARGIN`; the probe ends as soon as it cannot.
+
+        The mode in use's time per call is the mean of its window without its slowest call: a mean, because
+        throughput is what counts and a parallel loop on busy cores is slow on some calls only; without the
+        slowest, because one preempted call must not hand the step to a slower mode.
+        """
+        probe = cast(list[float], self._probe)
+        probe.append(seconds)
+        recent = self._recent
+        per_call = (sum(recent) - max(recent)) / (len(recent) - 1) if len(recent) > 1 else recent[0]
+        budget = PROBE_TIMINGS * (1.0 - MARGIN) * per_call
+        if sum(probe) >= budget:
+            self._settle(switch=False)
+        elif len(probe) == PROBE_TIMINGS:
+            self._settle(switch=True)
+
+    def _settle(self, *, switch: bool) -> None:
+        """End the probe: switch to the probed mode (probed again soon) or keep the mode in use (probed half as often)."""
+        if switch:
+            self._mode = 1 - self._mode
+            self._recent = list(cast(list[float], self._probe))
+            self._interval = PROBE_CALLS
         else:
-            self._seconds[use] = seconds  # a fresh timing replaces a stale one
-        self._fresh = self._fresh or use == self._mode
-        if self._calls < _FIRST_CALLS:
-            return
-        serial_s, parallel_s = self._seconds
-        if serial_s is None or parallel_s is None:  # pragma: no cover - both timed by the first calls
-            return
-        best = 0 if serial_s <= parallel_s else 1
-        probed = use != self._mode or self._calls == _FIRST_CALLS
-        switched = best != self._mode
-        if switched:  # the other mode was faster when last timed: run it, and time it afresh
-            self._mode, self._fresh, self._interval = best, False, PROBE_CALLS
-        elif probed:  # the other mode lost again: time it half as often
-            self._interval = min(2 * self._interval, MAX_PROBE_CALLS)
-        if switched or probed:
-            self._calls = _FIRST_CALLS
+            self._interval = min(2 * max(self._interval, PROBE_CALLS // 2), MAX_PROBE_CALLS)
+        self._chosen = _median(self._recent)
+        self._probe = None
+        self._calls = 0
+
+
+def _median(values: list[float]) -> float:
+    return sorted(values)[len(values) // 2]
