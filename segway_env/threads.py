@@ -10,14 +10,15 @@ the choice per step from the ``threads`` setting of the vector env:
   timings; its time per call is their mean without the slowest (a mean, because throughput is
   what counts and a parallel loop on busy cores is slow on some calls only; without the slowest,
   because one preempted call must not decide). Now and then the other mode is *probed*: up to
-  :data:`PROBE_TIMINGS` calls, which take over only if together they took less than as many calls
-  of the mode in use, less :data:`MARGIN`; a probe stops at the call that makes this impossible,
-  so probing the parallel loop on a loaded machine (one call there can cost ten serial ones)
-  costs one call. The interval between probes doubles each time the probed mode loses, from
-  :data:`PROBE_CALLS` up to :data:`MAX_PROBE_CALLS` calls. The parallel loop, the mode that a
-  busy machine can make many times slower, is also probed at once when the median of its last
-  :data:`RECENT` calls rises by :data:`DRIFT` over its median when it was chosen: cores that get
-  busy send the step back to the serial loop within a few calls.
+  :data:`PROBE_TIMINGS` calls, which take over only if each was faster than the mode in use's time
+  per call, less :data:`MARGIN`; a probe stops at its first call that was not, so probing the
+  parallel loop on a loaded machine (one call there can cost ten serial ones, and its spinning
+  workers more after it) costs one call. The interval between probes grows :data:`BACKOFF` times
+  each time the probed mode loses, from :data:`PROBE_CALLS` up to :data:`MAX_PROBE_CALLS` calls.
+  The parallel loop, the mode that a busy machine can make many times slower, is also probed at
+  once when the median of its last :data:`RECENT` calls rises by :data:`DRIFT` over its median
+  when it was chosen: cores that get busy send the step back to the serial loop within a few
+  calls.
 - ``1``: always the serial loop (nothing runs on other threads).
 - ``k >= 2``: always the parallel loop on ``k`` of numba's threads (at most
   ``numba.config.NUMBA_NUM_THREADS``, set by the environment variable ``NUMBA_NUM_THREADS``
@@ -46,6 +47,7 @@ from typing import Any, Literal, cast
 import numba
 
 __all__ = [
+    "BACKOFF",
     "DRIFT",
     "MARGIN",
     "MAX_PROBE_CALLS",
@@ -63,10 +65,12 @@ PARALLEL_ROWS = 256
 #: Calls of the mode in use between two probes of the other mode, after a switch (``threads="auto"``).
 PROBE_CALLS = 32
 #: The longest interval between two probes, in calls.
-MAX_PROBE_CALLS = 2048
+MAX_PROBE_CALLS = 4096
+#: Each probe the other mode loses makes the interval this many times longer.
+BACKOFF = 4
 #: Recent timings of the mode in use: their mean, without the slowest, is its time per call.
 WINDOW = 8
-#: Calls of the other mode in one probe; their total must beat as many calls of the mode in use.
+#: Calls of the other mode in one probe; each must beat the mode in use's time per call.
 PROBE_TIMINGS = 4
 #: How much faster (a fraction) the probed mode must be to take over: hysteresis against noise.
 MARGIN = 0.05
@@ -166,31 +170,33 @@ class KernelThreads:
             self._probe = []
 
     def _probed(self, seconds: float) -> None:
-        """A timing of the other mode in a probe: it takes over if its calls took less time in all than as many
-        calls of the mode in use, less :data:`MARGIN`; the probe ends as soon as it cannot.
+        """A timing of the other mode in a probe: it takes over if each of its calls took less than the mode in
+        use's time per call, less :data:`MARGIN`; the probe ends at the first call that did not.
 
         The mode in use's time per call is the mean of its window without its slowest call: a mean, because
         throughput is what counts and a parallel loop on busy cores is slow on some calls only; without the
-        slowest, because one preempted call must not hand the step to a slower mode.
+        slowest, because one preempted call must not hand the step to a slower mode. Every probe call must
+        win, because a parallel call on busy cores costs more than its own time: GNU OpenMP's workers go on
+        spinning after the region, on the cores the serial loop and the other processes need.
         """
         probe = cast(list[float], self._probe)
         probe.append(seconds)
         recent = self._recent
         per_call = (sum(recent) - max(recent)) / (len(recent) - 1) if len(recent) > 1 else recent[0]
-        budget = PROBE_TIMINGS * (1.0 - MARGIN) * per_call
-        if sum(probe) >= budget:
+        if seconds >= (1.0 - MARGIN) * per_call:
             self._settle(switch=False)
         elif len(probe) == PROBE_TIMINGS:
             self._settle(switch=True)
 
     def _settle(self, *, switch: bool) -> None:
-        """End the probe: switch to the probed mode (probed again soon) or keep the mode in use (probed half as often)."""
+        """End the probe: switch to the probed mode (probed again soon) or keep the mode in use (probed
+        :data:`BACKOFF` times less often)."""
         if switch:
             self._mode = 1 - self._mode
             self._recent = list(cast(list[float], self._probe))
             self._interval = PROBE_CALLS
         else:
-            self._interval = min(2 * max(self._interval, PROBE_CALLS // 2), MAX_PROBE_CALLS)
+            self._interval = min(BACKOFF * max(self._interval, PROBE_CALLS // BACKOFF), MAX_PROBE_CALLS)
         self._chosen = _median(self._recent)
         self._probe = None
         self._calls = 0

@@ -49,7 +49,7 @@ def test_auto_runs_the_faster_kernel_and_follows_a_change_of_load() -> None:
     clock.calls.clear()
     for _ in range(20 * th.MAX_PROBE_CALLS):
         chooser.run(serial, parallel)
-    assert clock.calls.count("parallel") <= 20 + 7  # the interval doubled to MAX_PROBE_CALLS within 7 probes
+    assert clock.calls.count("parallel") <= 20 + 7  # the interval grew to MAX_PROBE_CALLS within a few probes
     cost["parallel"] = 0.5  # idle again
     for _ in range(th.MAX_PROBE_CALLS + th.PROBE_TIMINGS + 1):  # within one interval and one probe
         chooser.run(serial, parallel)
