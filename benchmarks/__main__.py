@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 from benchmarks.external import LeaderboardResult, machine_info, measure_compile, measure_leaderboard
 from benchmarks.mpc import MPCSolveResult, large_tilt_scenario, measure_mpc
-from benchmarks.report import Results, render, write_atomic
+from benchmarks.report import Results, render, render_subset, write_atomic
 from benchmarks.suite import (
     measure_resets,
     measure_single,
@@ -23,7 +23,9 @@ from benchmarks.training import measure_training
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; ``--quick`` shrinks every measurement to a smoke run (seconds, numbers not meaningful)."""
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
-    parser.add_argument("--output", default="BENCHMARKS.md", help="Markdown report to write (default BENCHMARKS.md)")
+    parser.add_argument(
+        "--output", default=None, help="Markdown report to write (default BENCHMARKS.md; with --only, none)"
+    )
     parser.add_argument("--quick", action="store_true", help="tiny sizes: checks that everything runs")
     parser.add_argument(
         "--no-leaderboard", action="store_true", help="skip the segway-leaderboard wall-time measurement"
@@ -33,7 +35,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--leaderboard-timeout", type=float, default=150.0, help="stop segway-leaderboard after this many s"
     )
+    parser.add_argument(
+        "--only",
+        default=None,
+        help="a comma-separated subset of 'vector' (the vector-env table at 4096 envs) and 'load' (the table under "
+        "load): measure and print only these, with their targets (a minute or two instead of the whole run)",
+    )
     args = parser.parse_args(argv)
+    command = "python -m benchmarks" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip()
+    if args.only is not None:
+        return _subset(args.only, args.output, command.strip())
     start = time.perf_counter()
     machine = machine_info()
     machine["load_start"] = _load()
@@ -80,7 +91,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         log("segway-leaderboard")
         board = measure_leaderboard(timeout_s=args.leaderboard_timeout)
     machine["load_end"] = _load()
-    command = "python -m benchmarks" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip()
     text = render(
         Results(
             machine,
@@ -97,8 +107,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
     )
     print(text)
-    write_atomic(args.output, text + "\n")
-    log(f"wrote {args.output}")
+    output = args.output or "BENCHMARKS.md"
+    write_atomic(output, text + "\n")
+    log(f"wrote {output}")
+    return 0
+
+
+#: The sections ``--only`` can run.
+SUBSETS = ("vector", "load")
+
+
+def _subset(only: str, output: str | None, command: str) -> int:
+    """Measure and print the sections named in ``only`` (:data:`SUBSETS`); write ``output`` if given."""
+    names = [name.strip() for name in only.split(",") if name.strip()]
+    unknown = [name for name in names if name not in SUBSETS]
+    if unknown or not names:
+        raise SystemExit(f"--only takes a comma-separated subset of {', '.join(SUBSETS)}, got {only!r}")
+    load_start = _load()
+    vector = measure_vector(sizes=(4096,)) if "vector" in names else None
+    load = measure_under_load() if "load" in names else None
+    text = render_subset(vector, load, command) + f"\nLoad average at start {load_start}, at end {_load()}.\n"
+    print(text)
+    if output is not None:
+        write_atomic(output, text)
     return 0
 
 

@@ -24,7 +24,7 @@ from benchmarks.suite import (
 )
 from benchmarks.training import VEC_ENVS, TrainingResult
 
-__all__ = ["Results", "render", "write_atomic"]
+__all__ = ["Results", "render", "render_subset", "write_atomic"]
 
 #: Target of the issue: ``Segway-v0`` step time / ``CartPole-v1`` step time.
 SINGLE_TARGET = 1.0
@@ -113,36 +113,7 @@ def render(res: Results) -> str:
         f"fresh processes: {compile_s}.",
         "",
     ]
-    v = res.vector
-    cp, r1, q1, ra, qa, rauto, sync, alone = VECTOR_NAMES
-    lines += [
-        f"## Vector env: env-steps per second (median of {v.rounds} rounds; `threads=1`, `threads={v.threads}` "
-        "and the default `threads='auto'`)",
-        "",
-        "| envs | CartPoleVectorEnv | Segway random, 1 thread | ratio | Segway LQR, 1 thread | ratio "
-        f"| Segway random, {v.threads} threads | ratio | Segway LQR, {v.threads} threads | ratio "
-        "| Segway random, auto | ratio | SyncVectorEnv of Segway-v0 | step kernel alone | ratio |",
-        "|-----:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:"
-        "|------:|------:|",
-    ]
-    for n in v.sizes:
-        c = v.sps[cp][n]
-        cells = [f"| {n} | {_fmt_rate(c)}"]
-        for name in (r1, q1, ra, qa, rauto):
-            cells.append(f"{_fmt_rate(v.sps[name][n])} | {_ratio(v.sps[name][n], c)}")
-        cells.append(_fmt_rate(v.sps[sync][n]))
-        cells.append(f"{_fmt_rate(v.sps[alone][n])} | {_ratio(v.sps[alone][n], c)} |")
-        lines.append(" | ".join(cells))
-    lines += [
-        "",
-        "Random actions make the rider fall within about 0.3 s, so that column has an episode start every "
-        "few dozen steps per row (drawn in batches from the env's one generator); the LQR column keeps every "
-        "rider up for the 10 s episode and measures stepping (its LQR policy, a matrix product in numpy, is "
-        "inside the timing). The step kernel alone is one compiled call on the batch with nothing around it "
-        "(one thread): what the physics, the cost and the observation cost. All ratios are to "
-        "CartPoleVectorEnv.",
-        "",
-    ]
+    lines += _vector_lines(res.vector)
     if res.training is None:
         lines += ["## Training throughput", "", "n/a: stable-baselines3 is not installed.", ""]
     else:
@@ -172,19 +143,14 @@ def render(res: Results) -> str:
     lines += _mpc_lines(res.mpc)
     lines += _reset_lines(res.resets) + _load_lines(res.load)
     single_ratio = single["Segway-v0"] / cart
+    v = res.vector
     big = max(v.sizes)
-    c_big = v.sps[cp][big]
-    best_r = max(v.sps[r1][big] or 0.0, v.sps[ra][big] or 0.0)
-    best_q = max(v.sps[q1][big] or 0.0, v.sps[qa][big] or 0.0)
-    auto_r = v.sps[rauto][big] or 0.0
     lines += [
         "## Targets",
         "",
         f"- Single step no slower than CartPole-v1 (ratio <= {SINGLE_TARGET}): measured {single_ratio:.2f}, "
         f"{_verdict(single_ratio <= SINGLE_TARGET)}.",
-        f"- Vector env at {big} envs at least as fast as CartPoleVectorEnv (ratio >= {VECTOR_TARGET}): default "
-        f"threads {_ratio(auto_r, c_big)} with random actions; best thread count {_ratio(best_r, c_big)} random, "
-        f"{_ratio(best_q, c_big)} LQR; {_verdict(auto_r / (c_big or 1.0) >= VECTOR_TARGET)}.",
+        _vector_target(v),
     ]
     if res.resets is not None:
         r = res.resets
@@ -193,22 +159,89 @@ def render(res: Results) -> str:
             f"measured {r.share:.1%}, {_verdict(r.share <= RESET_TARGET)}."
         )
     if res.load is not None:
-        ld = res.load
-        cart_l, auto_l, one_l, _ = (ld.sps[name] for name in LOAD_NAMES)
-        ok = auto_l >= 0.95 * one_l and auto_l >= LOAD_TARGET * cart_l
-        lines.append(
-            f"- Under load ({ld.busy} busy processes): default threads at least its one-thread speed (within the "
-            f"rounds' 5 % noise) and >= {LOAD_TARGET}x CartPoleVectorEnv: {auto_l / one_l:.2f}x its one-thread "
-            f"speed, {auto_l / cart_l:.3f}x CartPoleVectorEnv, {_verdict(ok)}."
-        )
+        lines.append(_load_target(res.load))
+    cp, alone = VECTOR_NAMES[0], VECTOR_NAMES[-1]
     lines += [
         "",
-        f"The step kernel alone reaches {_ratio(v.sps[alone][big], c_big)} of CartPoleVectorEnv at {big} envs on "
+        f"The step kernel alone reaches {_ratio(v.sps[alone][big], v.sps[cp][big])} of CartPoleVectorEnv at {big} envs on "
         "one thread (without episode starts); the env's step is that call plus the draws of the rows that start "
         "and a few lines of Python (action check, `info` dict of views).",
         "",
     ]
     return "\n".join(lines)
+
+
+def _vector_lines(v: VectorResult) -> list[str]:
+    cp, r1, q1, ra, qa, rauto, sync, alone = VECTOR_NAMES
+    lines = [
+        f"## Vector env: env-steps per second (median of {v.rounds} rounds; `threads=1`, `threads={v.threads}` "
+        "and the default `threads='auto'`)",
+        "",
+        "| envs | CartPoleVectorEnv | Segway random, 1 thread | ratio | Segway LQR, 1 thread | ratio "
+        f"| Segway random, {v.threads} threads | ratio | Segway LQR, {v.threads} threads | ratio "
+        "| Segway random, auto | ratio | SyncVectorEnv of Segway-v0 | step kernel alone | ratio |",
+        "|-----:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:|------:"
+        "|------:|------:|",
+    ]
+    for n in v.sizes:
+        c = v.sps[cp][n]
+        cells = [f"| {n} | {_fmt_rate(c)}"]
+        for name in (r1, q1, ra, qa, rauto):
+            cells.append(f"{_fmt_rate(v.sps[name][n])} | {_ratio(v.sps[name][n], c)}")
+        cells.append(_fmt_rate(v.sps[sync][n]))
+        cells.append(f"{_fmt_rate(v.sps[alone][n])} | {_ratio(v.sps[alone][n], c)} |")
+        lines.append(" | ".join(cells))
+    lines += [
+        "",
+        "Random actions make the rider fall within about 0.3 s, so that column has an episode start every "
+        "few dozen steps per row (drawn in batches from the env's one generator); the LQR column keeps every "
+        "rider up for the 10 s episode and measures stepping (its LQR policy, a matrix product in numpy, is "
+        "inside the timing). The step kernel alone is one compiled call on the batch with nothing around it "
+        "(one thread): what the physics, the cost and the observation cost. All ratios are to "
+        "CartPoleVectorEnv.",
+        "",
+    ]
+    return lines
+
+
+def _vector_target(v: VectorResult) -> str:
+    cp, r1, q1, ra, qa, rauto, _, _ = VECTOR_NAMES
+    big = max(v.sizes)
+    c_big = v.sps[cp][big]
+    best_r = max(v.sps[r1][big] or 0.0, v.sps[ra][big] or 0.0)
+    best_q = max(v.sps[q1][big] or 0.0, v.sps[qa][big] or 0.0)
+    auto_r = v.sps[rauto][big] or 0.0
+    return (
+        f"- Vector env at {big} envs at least as fast as CartPoleVectorEnv (ratio >= {VECTOR_TARGET}): default "
+        f"threads {_ratio(auto_r, c_big)} with random actions; best thread count {_ratio(best_r, c_big)} random, "
+        f"{_ratio(best_q, c_big)} LQR; {_verdict(auto_r / (c_big or 1.0) >= VECTOR_TARGET)}."
+    )
+
+
+def _load_target(ld: LoadResult) -> str:
+    cart_l, auto_l = ld.sps[LOAD_NAMES[0]], ld.sps[LOAD_NAMES[1]]
+    vs_one, (low, high) = ld.auto_vs_one
+    same, (same_low, same_high) = ld.control
+    ok = vs_one >= 0.95 and auto_l >= LOAD_TARGET * cart_l
+    return (
+        f"- Under load ({ld.busy} busy processes): default threads at least its one-thread speed (within the "
+        f"rounds' 5 % noise) and >= {LOAD_TARGET}x CartPoleVectorEnv: {vs_one:.2f}x its one-thread speed "
+        f"(median of the rounds' ratios; range {low:.2f}-{high:.2f}; a second threads=1 env gives {same:.2f}, "
+        f"{same_low:.2f}-{same_high:.2f}), {auto_l / cart_l:.3f}x CartPoleVectorEnv, {_verdict(ok)}."
+    )
+
+
+def render_subset(vector: VectorResult | None, load: LoadResult | None, command: str) -> str:
+    """The vector-env and under-load sections alone, with their targets (``python -m benchmarks --only``)."""
+    lines = [f"# segway-gym benchmarks: a subset (`{command}`)", ""]
+    targets = []
+    if vector is not None:
+        lines += _vector_lines(vector)
+        targets.append(_vector_target(vector))
+    if load is not None:
+        lines += _load_lines(load)
+        targets.append(_load_target(load))
+    return "\n".join([*lines, "## Targets", "", *targets, ""])
 
 
 def _reset_lines(r: ResetResult | None) -> list[str]:
@@ -233,7 +266,10 @@ def _load_lines(ld: LoadResult | None) -> list[str]:
     if ld is None:
         return ["## Under load", "", "Not measured in this run (`--no-load`).", ""]
     cart = ld.sps[LOAD_NAMES[0]]
-    cells = " | ".join(f"{_fmt_rate(ld.sps[name])} ({ld.sps[name] / cart:.3f})" for name in LOAD_NAMES)
+    cells = " | ".join(
+        f"{_fmt_rate(ld.sps[name])} ({ld.sps[name] / cart:.3f}; {ld.spread[name][0]:.2f}-{ld.spread[name][1]:.2f})"
+        for name in LOAD_NAMES
+    )
     return [
         f"## Under load: {ld.busy} busy processes, one per core ({ld.num_envs} envs, random actions, median of "
         f"{ld.rounds} rounds; load average at the end {ld.load})",
@@ -242,7 +278,8 @@ def _load_lines(ld: LoadResult | None) -> list[str]:
         "|" + "---:|" * len(LOAD_NAMES),
         f"| {cells} |",
         "",
-        "Env-steps per second (ratio to CartPoleVectorEnv under the same load).",
+        "Env-steps per second (ratio of the medians to CartPoleVectorEnv under the same load; range of the "
+        "rounds' ratios to it).",
         "",
     ]
 

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import segway_env  # noqa: F401 - registers the ids
-from benchmarks.timing import check_positive_int, lqr_gain, median_of_rounds
+from benchmarks.timing import check_positive_int, lqr_gain, median_of_rounds, samples_of_rounds
 
 __all__ = [
     "LOAD_NAMES",
@@ -384,22 +384,34 @@ class LoadResult:
     load: str
     sps: dict[str, float]
     rounds: int
+    #: Per contender, the lowest and highest of the rounds' ratios to CartPoleVectorEnv.
+    spread: dict[str, tuple[float, float]]
+    #: ``threads='auto'`` / ``threads=1``, round by round: the median and the (lowest, highest).
+    auto_vs_one: tuple[float, tuple[float, float]]
+    #: The same for a second ``threads=1`` env over the first: what the rounds' noise alone gives.
+    control: tuple[float, tuple[float, float]]
 
 
 #: The contenders of :func:`measure_under_load`.
 LOAD_NAMES = ("CartPoleVectorEnv", "Segway threads='auto'", "Segway threads=1", "Segway all threads")
+#: The control of :func:`measure_under_load`: a second ``threads=1`` env.
+_CONTROL = "Segway threads=1, again"
 
 
-def measure_under_load(num_envs: int = 4096, env_steps: int = 400_000, rounds: int = 5, seed: int = 0) -> LoadResult:
+def measure_under_load(num_envs: int = 4096, env_steps: int = 600_000, rounds: int = 15, seed: int = 0) -> LoadResult:
     """Random-action env-steps/s of ``CartPoleVectorEnv`` and ``SegwayVectorEnv`` while every core is busy.
 
     One busy-looping Python process per core (``os.cpu_count()``) runs from before the first
     round to the end (they are terminated in any case); the contenders are interleaved as in
-    :func:`measure_vector`. ``load`` is the load average at the end.
+    :func:`measure_vector`, each round in a rotated order. Ratios are also taken round by round
+    (contenders of one round saw the same load): their spread, the median of ``threads='auto'``
+    over ``threads=1``, and of a second, identical ``threads=1`` env over the first (the control:
+    what noise alone gives). ``load`` is the load average at the end.
     """
     import numba
 
     check_positive_int("num_envs", num_envs)
+    check_positive_int("rounds", rounds)
     steps = _steps_for(num_envs, env_steps, least=30)
     every = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
     cart, auto, one, every_name = LOAD_NAMES
@@ -408,6 +420,7 @@ def measure_under_load(num_envs: int = 4096, env_steps: int = 400_000, rounds: i
         auto: _segway_vector_runner(num_envs, steps, seed, "random"),
         one: _segway_vector_runner(num_envs, steps, seed, "random", 1),
         every_name: _segway_vector_runner(num_envs, steps, seed, "random", every),
+        _CONTROL: _segway_vector_runner(num_envs, steps, seed, "random", 1),
     }
     cores = os.cpu_count() or 1
     busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(cores)]
@@ -415,11 +428,18 @@ def measure_under_load(num_envs: int = 4096, env_steps: int = 400_000, rounds: i
         time.sleep(1.0)
         for run in contenders.values():  # let "auto" see the busy machine before the clock runs
             run()
-        sps = median_of_rounds(rounds, contenders)
+        samples = samples_of_rounds(rounds, contenders, rotate=True)
         load = "/".join(f"{v:.2f}" for v in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
     finally:
         for proc in busy:
             proc.terminate()
         for proc in busy:
             proc.wait(timeout=10)
-    return LoadResult(num_envs, cores, load, sps, rounds)
+
+    def paired(a: str, b: str) -> tuple[float, tuple[float, float]]:
+        ratios = [x / y for x, y in zip(samples[a], samples[b], strict=True)]
+        return statistics.median(ratios), (min(ratios), max(ratios))
+
+    sps = {name: statistics.median(samples[name]) for name in LOAD_NAMES}
+    spread = {name: paired(name, cart)[1] for name in LOAD_NAMES}
+    return LoadResult(num_envs, cores, load, sps, rounds, spread, paired(auto, one), paired(_CONTROL, one))

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from segway_env import CostWeights
 from segway_env.dynamics import linearize
 
-__all__ = ["check_positive_int", "lqr_gain", "median_of_rounds"]
+__all__ = ["check_positive_int", "lqr_gain", "median_of_rounds", "samples_of_rounds"]
 
 
 def check_positive_int(name: str, value: int) -> int:
@@ -22,13 +22,25 @@ def check_positive_int(name: str, value: int) -> int:
     return value
 
 
+def samples_of_rounds(
+    rounds: int, contenders: Mapping[str, Callable[[], float]], *, rotate: bool = False
+) -> dict[str, list[float]]:
+    """Run each contender once per round, interleaved; return each one's results, round by round.
+
+    ``rotate``: round ``r`` starts with contender ``r mod k`` (so none always runs after the same one).
+    """
+    samples: dict[str, list[float]] = {name: [] for name in contenders}
+    names = list(contenders)
+    for r in range(rounds):
+        shift = r % len(names) if rotate else 0
+        for name in names[shift:] + names[:shift]:
+            samples[name].append(contenders[name]())
+    return samples
+
+
 def median_of_rounds(rounds: int, contenders: Mapping[str, Callable[[], float]]) -> dict[str, float]:
     """Run each contender once per round, interleaved; return the median of each one's results."""
-    samples: dict[str, list[float]] = {name: [] for name in contenders}
-    for _ in range(rounds):
-        for name, run in contenders.items():
-            samples[name].append(run())
-    return {name: statistics.median(values) for name, values in samples.items()}
+    return {name: statistics.median(values) for name, values in samples_of_rounds(rounds, contenders).items()}
 
 
 def lqr_gain() -> NDArray[np.float64]:

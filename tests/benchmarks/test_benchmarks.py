@@ -150,3 +150,30 @@ def test_mpc_measurement_of_a_kalman_row_counts_its_mpc() -> None:
     assert len(res.solve_ms) == res.qps + res.retries and res.qps > 0
     with pytest.raises(ValueError, match="does not plan with MPCAgent"):
         measure_mpc("step", episodes=1, agent="lqr")
+
+
+def test_subset_report_judges_under_load_by_the_rounds_ratios() -> None:
+    """--only's report: the vector and load tables and their targets; the load verdict uses auto / threads=1
+    round by round (a median of the rounds' ratios), and misses when that median is below 0.95."""
+    from benchmarks.report import render_subset
+    from benchmarks.suite import LOAD_NAMES, LoadResult, VectorResult
+
+    vector = VectorResult((4096,), {name: {4096: 1e6 * (i + 1)} for i, name in enumerate(VECTOR_NAMES)}, 5, 2)
+    sps = dict(zip(LOAD_NAMES, (4e6, 3e6, 3.1e6, 1e6), strict=True))
+    spread = {name: (0.5, 1.5) for name in LOAD_NAMES}
+    met = render_subset(
+        vector, LoadResult(4096, 2, "2.0", sps, 7, spread, (0.97, (0.9, 1.1)), (1.01, (0.8, 1.2))), "cmd"
+    )
+    assert "## Vector env" in met and "## Under load: 2 busy processes" in met and "(0.750; 0.50-1.50)" in met
+    assert "0.97x its one-thread speed (median of the rounds' ratios; range 0.90-1.10; a second threads=1 env" in met
+    assert "gives 1.01, 0.80-1.20), 0.750x CartPoleVectorEnv" in met
+    assert met.rstrip().endswith("0.750x CartPoleVectorEnv, met.")
+    missed = render_subset(
+        None, LoadResult(4096, 2, "2.0", sps, 7, spread, (0.90, (0.8, 1.0)), (1.0, (0.9, 1.1))), "cmd"
+    )
+    assert "## Vector env" not in missed and "**missed**" in missed
+
+
+def test_only_rejects_an_unknown_section() -> None:
+    with pytest.raises(SystemExit, match="--only takes a comma-separated subset of vector, load, got 'single'"):
+        main(["--only", "single"])
