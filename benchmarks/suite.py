@@ -260,7 +260,7 @@ def measure_vector(
     alone on the same batch (what the physics costs).
 
     ``env_steps`` (``sync_env_steps`` for the much slower ``SyncVectorEnv``) env-steps per round
-    and contender, at least 30 batch steps. Random actions make a Segway rider fall within about
+    and contender, at least 30 batch steps; each round in a rotated order. Random actions make a Segway rider fall within about
     0.3 s, so that row has an episode start every few dozen steps per row (batched draws); the
     LQR row keeps every rider up for the whole 10 s episode.
     """
@@ -284,7 +284,8 @@ def measure_vector(
             sync: _sync_vector_runner(n, _steps_for(n, sync_env_steps, least=1), seed),
             alone: _kernel_runner(n, steps, seed),
         }
-        for name, rate in median_of_rounds(rounds, contenders).items():
+        # Rotated: a forced-parallel contender's spinning OpenMP workers slow whoever runs right after it.
+        for name, rate in median_of_rounds(rounds, contenders, rotate=True).items():
             sps[name][n] = rate
     return VectorResult(sizes, sps, rounds, threads=every)
 

@@ -38,9 +38,13 @@ def samples_of_rounds(
     return samples
 
 
-def median_of_rounds(rounds: int, contenders: Mapping[str, Callable[[], float]]) -> dict[str, float]:
-    """Run each contender once per round, interleaved; return the median of each one's results."""
-    return {name: statistics.median(values) for name, values in samples_of_rounds(rounds, contenders).items()}
+def median_of_rounds(
+    rounds: int, contenders: Mapping[str, Callable[[], float]], *, rotate: bool = False
+) -> dict[str, float]:
+    """Run each contender once per round, interleaved (``rotate``: as :func:`samples_of_rounds`); return the
+    median of each one's results."""
+    samples = samples_of_rounds(rounds, contenders, rotate=rotate)
+    return {name: statistics.median(values) for name, values in samples.items()}
 
 
 def lqr_gain() -> NDArray[np.float64]:

@@ -14,7 +14,9 @@ the choice per step from the ``threads`` setting of the vector env:
   per call, less :data:`MARGIN`; a probe stops at its first call that was not, so probing the
   parallel loop on a loaded machine (one call there can cost ten serial ones, and its spinning
   workers more after it) costs one call. The interval between probes grows :data:`BACKOFF` times
-  each time the probed mode loses, from :data:`PROBE_CALLS` up to :data:`MAX_PROBE_CALLS` calls.
+  each time the probed mode loses, from :data:`PROBE_CALLS` up to :data:`MAX_PROBE_CALLS` calls,
+  and after a probe that cost much more than the mode in use would have, at once to the calls
+  over which that extra time is :data:`PROBE_SHARE` of the step time.
   The parallel loop, the mode that a busy machine can make many times slower, is also probed at
   once when the median of its last :data:`RECENT` calls rises by :data:`DRIFT` over its median
   when it was chosen: cores that get busy send the step back to the serial loop within a few
@@ -40,6 +42,7 @@ they wait) or ``NUMBA_THREADING_LAYER=workqueue`` in the environment before the 
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from typing import Any, Literal, cast
@@ -53,6 +56,7 @@ __all__ = [
     "MAX_PROBE_CALLS",
     "PARALLEL_ROWS",
     "PROBE_CALLS",
+    "PROBE_SHARE",
     "PROBE_TIMINGS",
     "RECENT",
     "WINDOW",
@@ -68,6 +72,8 @@ PROBE_CALLS = 32
 MAX_PROBE_CALLS = 4096
 #: Each probe the other mode loses makes the interval this many times longer.
 BACKOFF = 4
+#: The share of the step time a lost probe may cost: the interval after it is long enough for that.
+PROBE_SHARE = 0.01
 #: Recent timings of the mode in use: their mean, without the slowest, is its time per call.
 WINDOW = 8
 #: Calls of the other mode in one probe; each must beat the mode in use's time per call.
@@ -184,19 +190,25 @@ class KernelThreads:
         recent = self._recent
         per_call = (sum(recent) - max(recent)) / (len(recent) - 1) if len(recent) > 1 else recent[0]
         if seconds >= (1.0 - MARGIN) * per_call:
-            self._settle(switch=False)
+            self._settle(switch=False, extra=sum(probe) - len(probe) * per_call, per_call=per_call)
         elif len(probe) == PROBE_TIMINGS:
             self._settle(switch=True)
 
-    def _settle(self, *, switch: bool) -> None:
-        """End the probe: switch to the probed mode (probed again soon) or keep the mode in use (probed
-        :data:`BACKOFF` times less often)."""
+    def _settle(self, *, switch: bool, extra: float = 0.0, per_call: float = 1.0) -> None:
+        """End the probe: switch to the probed mode (probed again soon) or keep the mode in use.
+
+        A lost probe makes the interval :data:`BACKOFF` times longer, and at least long enough that the
+        probe's ``extra`` seconds (beyond what the mode in use, ``per_call`` s per call, would have taken)
+        are :data:`PROBE_SHARE` of the interval's time.
+        """
         if switch:
             self._mode = 1 - self._mode
             self._recent = list(cast(list[float], self._probe))
             self._interval = PROBE_CALLS
         else:
-            self._interval = min(BACKOFF * max(self._interval, PROBE_CALLS // BACKOFF), MAX_PROBE_CALLS)
+            backoff = BACKOFF * max(self._interval, PROBE_CALLS // BACKOFF)
+            share = math.ceil(extra / (PROBE_SHARE * per_call)) if per_call > 0.0 else MAX_PROBE_CALLS
+            self._interval = min(max(backoff, share), MAX_PROBE_CALLS)
         self._chosen = _median(self._recent)
         self._probe = None
         self._calls = 0

@@ -135,3 +135,13 @@ def test_fixed_settings_and_small_envs_never_time_anything() -> None:
 def test_bad_threads_are_rejected(bad: object) -> None:
     with pytest.raises(ValueError, match=r"threads must be 'auto' or an integer in \[1, "):
         KernelThreads(bad, 8)
+
+
+@needs_two
+def test_a_costly_probe_is_not_repeated_before_it_is_paid_for() -> None:
+    """A fresh env on busy cores: the first parallel probe costs 12 serial calls; the next one waits until that
+    extra time is PROBE_SHARE of the step time, so 1000 steps cost at most 2 % more than serial alone."""
+    calls = 1000
+    total, used = _auto_time({"serial": [1.0], "parallel": [12.0]}, calls)
+    assert used == 1
+    assert total <= (1.0 + 2 * th.PROBE_SHARE) * calls
