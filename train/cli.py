@@ -149,8 +149,10 @@ def _interrupted(model: Any, out: Path, stop: Any, record: dict[str, Any], segme
     raise KeyboardInterrupt
 
 
-#: Settings a resumed run must share with its start: they fix the model's shapes and what it sees.
-_FIXED_ON_RESUME = ("algo", "env_id", "history", "normalize", "policy", "policy_kwargs")
+#: Settings a resumed run may change: how long it runs and how often it saves or scores. Every other
+#: setting is the run's own: the model's shapes, what it sees, and the hyperparameters and
+#: ``VecNormalize`` settings that the loaded model and statistics keep whatever the config says.
+_FREE_ON_RESUME = ("n_timesteps", "checkpoint_freq", "eval_freq")
 
 
 class ResumeMismatch(ValueError):
@@ -158,17 +160,19 @@ class ResumeMismatch(ValueError):
 
 
 def _check_resumable(cfg: TrainConfig, out: Path) -> None:
-    """``--resume`` with another --algo, --env or network than the run's is a named error, not a traceback."""
+    """``--resume`` with settings other than the run's (beyond :data:`_FREE_ON_RESUME`) is a named error, not a traceback."""
     path = out / "config.yaml"
     if not path.is_file():
         return
     saved = yaml.safe_load(path.read_text()) or {}
     now = yaml.safe_load(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
-    changed = [f"{k} {saved.get(k)!r} -> {now.get(k)!r}" for k in _FIXED_ON_RESUME if saved.get(k) != now.get(k)]
+    keys = [k for k in dict.fromkeys([*saved, *now]) if k not in _FREE_ON_RESUME]
+    changed = [f"{k} {saved.get(k)!r} -> {now.get(k)!r}" for k in keys if saved.get(k) != now.get(k)]
     if changed:
         raise ResumeMismatch(
             f"--resume: the run in {out} was started with other settings ({'; '.join(changed)}); resume it with "
-            f"its own (--algo {saved.get('algo')} --env {saved.get('env_id')}, see {path}) or start a new run in another --out"
+            f"its own (--algo {saved.get('algo')} --env {saved.get('env_id')}, see {path}; only "
+            f"{', '.join(_FREE_ON_RESUME)} may change) or start a new run in another --out"
         )
 
 

@@ -1,4 +1,4 @@
-"""--resume: refused with another algorithm, env or network; run.json totals every segment."""
+"""--resume: refused with other settings than the run's (its length may change); run.json totals every segment."""
 
 from __future__ import annotations
 
@@ -30,6 +30,9 @@ def interrupted(tmp_path: Path) -> Path:
         (["--algo", "sac"], "algo 'ppo' -> 'sac'"),
         (["--algo", "ppo", "--env", "SegwayMeasured-v0"], "env_id 'Segway-v0' -> 'SegwayMeasured-v0'"),
         (["--algo", "ppo", "--hyperparams", "policy_kwargs={net_arch: [8]}"], "policy_kwargs"),
+        # the loaded model keeps its own hyperparameters and statistics: a new value would be ignored
+        (["--algo", "ppo", "--hyperparams", "max_grad_norm=50"], "hyperparams"),
+        (["--algo", "ppo", "--hyperparams", "normalize_kwargs={norm_reward: false}"], "normalize_kwargs"),
     ],
 )
 def test_resume_with_other_settings_is_refused_by_name(
@@ -74,3 +77,9 @@ def test_keep_checkpoints_keeps_the_newest(tmp_path: Path) -> None:
     assert sorted(p.name for p in (tmp_path / "checkpoints").glob("vecnormalize_*")) == [
         f"vecnormalize_{k}_steps.pkl" for k in kept
     ]
+
+
+def test_resume_may_change_the_length_and_the_checkpoint_interval(interrupted: Path) -> None:
+    cfg = _config().with_overrides(n_timesteps=5 * ROLLOUT, checkpoint_freq=ROLLOUT)
+    train(cfg, interrupted, seed=0, resume=True, progress_bar=False)
+    assert json.loads((interrupted / "run.json").read_text())["timesteps"] == 5 * ROLLOUT
